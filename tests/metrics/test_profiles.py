@@ -52,7 +52,7 @@ def test_lb2_and_lb21_tables():
     lb2, lb21 = get_profile("lb2"), get_profile("lb21")
     assert lb2.penalty(K.SCENARIO_TIMEOUT).factor == 0.7
     assert lb2.penalty(K.YIELD_EMERGENCY).factor == 0.7
-    assert lb2.penalty(K.MIN_SPEED) .mode is PenaltyMode.DECREASES
+    assert lb2.penalty(K.MIN_SPEED).mode is PenaltyMode.DECREASES
     assert lb21.form is ISForm.HARMONIC and lb21.penalty(K.COLLISION_PEDESTRIAN).factor == 1.0
     assert lb2.perfect_status and lb21.perfect_status
     assert len(lb2.labels) == 15 and len(get_profile("lb1").labels) == 12
