@@ -1,0 +1,86 @@
+"""Per-tick samples a route record carries to metrics, in :mod:`metrics.extras`'s schema.
+
+- ``ego_samples``: one entry per tick, ``t, speed, yaw, ax, ay, yaw_rate`` (world-frame
+  acceleration from the ego's longitudinal and lateral acceleration);
+- ``prediction``: closed-loop ADE/FDE of every trajectory the agent published, against the
+  actor's observed track (:func:`metrics.extras.prediction_errors`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from metrics.extras import prediction_errors
+
+_DIGITS = 6
+"""Decimals kept in the JSON samples (1 micro-unit: far below any metric's resolution)."""
+
+
+class Samples:
+    """Accumulates ego samples, published predictions and the predicted actors' tracks."""
+
+    def __init__(self) -> None:
+        self.ego: dict[str, list[float]] = {k: [] for k in ("t", "speed", "yaw", "ax", "ay",
+                                                            "yaw_rate")}
+        self.predictions: list[tuple[int, np.ndarray, np.ndarray]] = []
+        self.tracks: dict[int, tuple[list[float], list[tuple[float, float]]]] = {}
+
+    def add_state(self, state: Any) -> None:
+        """Record the ego of ``state`` and the positions of every tracked actor."""
+        e = state.ego
+        c, s = math.cos(e.yaw), math.sin(e.yaw)
+        a_lon, a_lat = e.acceleration, e.lateral_acceleration
+        row = (state.t, e.speed, e.yaw, a_lon * c - a_lat * s, a_lon * s + a_lat * c,
+               e.yaw_rate)
+        if self.ego["t"] and state.t <= self.ego["t"][-1]:
+            return  # the same tick twice (the reset state, then an unchanged one)
+        for key, value in zip(self.ego, row):
+            self.ego[key].append(round(float(value), _DIGITS))
+        self._track(state)
+
+    def _track(self, state: Any) -> None:
+        if not self.tracks:
+            return
+        ids = state.actors.id
+        for i in np.flatnonzero(np.isin(ids, list(self.tracks))):
+            times, xy = self.tracks[int(ids[i])]
+            times.append(float(state.t))
+            xy.append((float(state.actors.x[i]), float(state.actors.y[i])))
+
+    def add_predictions(self, t: float, predictions: dict[int, tuple[np.ndarray, np.ndarray]],
+                        state: Any) -> None:
+        """Keep the predictions published at time ``t`` (while ``state`` is current)."""
+        new = [a for a in predictions if a not in self.tracks]
+        for actor_id in new:
+            self.tracks[actor_id] = ([], [])
+        for actor_id, (times, xy) in predictions.items():
+            self.predictions.append((actor_id, times, xy))
+        if new:  # start their tracks at the current state
+            for i, actor_id in enumerate(state.actors.id.tolist()):
+                if actor_id in new:
+                    self.tracks[actor_id][0].append(float(state.t))
+                    self.tracks[actor_id][1].append((float(state.actors.x[i]),
+                                                     float(state.actors.y[i])))
+
+    def prediction_summary(self) -> dict[str, Any]:
+        """``{"ade": [...], "fde": [...], "n_incomplete": n}`` over every prediction."""
+        ade, fde, incomplete = [], [], 0
+        for actor_id, times, xy in self.predictions:
+            track_t, track_xy = self.tracks.get(actor_id, ([], []))
+            err = prediction_errors(times, xy, track_t, np.asarray(track_xy).reshape(-1, 2))
+            if err is None:
+                incomplete += 1
+                continue
+            ade.append(round(float(err[0]), _DIGITS))
+            fde.append(round(float(err[1]), _DIGITS))
+        return {"ade": ade, "fde": fde, "n_incomplete": incomplete}
+
+    def extras(self) -> dict[str, Any]:
+        """The JSON-safe extras of the record."""
+        out: dict[str, Any] = {"ego_samples": {k: list(v) for k, v in self.ego.items()}}
+        if self.predictions:
+            out["prediction"] = self.prediction_summary()
+        return out

@@ -1,0 +1,171 @@
+"""A suite x repetitions, run to completion or resumed: the loop behind ``ib-eval``.
+
+Records are ordered by (route index in the suite, repetition) in every output, whatever
+finished first. After each record the whole run directory is rewritten through
+:func:`metrics.io.write_run` (``results.json`` first, atomically), so a SIGKILL at any
+moment leaves a valid ``results.json`` holding every record finished so far. ``--resume``
+reads it back: its records are kept, the missing ones are run, none is run twice.
+SIGINT stops the workers and keeps what finished.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from harness.runner.episode import EpisodeConfig, EpisodeProgress, EpisodeTask, run_episode
+from harness.runner.pool import PoolConfig, WorkFn, run_tasks
+from metrics.io import LeaderboardFormatError, read_run, write_run
+from metrics.records import RouteResult
+from routes.load import Suite
+
+
+class ResumeError(ValueError):
+    """``--resume`` on a directory that holds another run (one-line message)."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One evaluation run.
+
+    Attributes:
+        suite: the (possibly subset) suite.
+        agent_name: the agent's label in the run files (``RunMeta.agent``).
+        out_dir: the run directory.
+        profile: the scoring profile of the run (criteria and scores).
+        repetitions: repetitions per route, >= 1.
+        resume: continue from ``out_dir/results.json``.
+        episode: how each record is driven (its ``profile`` must equal ``profile``).
+        pool: workers and backend.
+    """
+
+    suite: Suite
+    agent_name: str
+    out_dir: Path
+    profile: str
+    repetitions: int
+    resume: bool
+    episode: EpisodeConfig
+    pool: PoolConfig
+
+    @property
+    def total(self) -> int:
+        """Route records of the whole run."""
+        return len(self.suite.routes) * self.repetitions
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """What a run left behind.
+
+    Attributes:
+        results: every record in ``results.json``, ordered by (route index, repetition).
+        total: records the run should have.
+        kept: records taken over from a resumed ``results.json``.
+        interrupted: SIGINT stopped it before every record finished.
+    """
+
+    results: tuple[RouteResult, ...]
+    total: int
+    kept: int
+    interrupted: bool
+
+
+def plan_tasks(suite: Suite, repetitions: int) -> list[EpisodeTask]:
+    """Every record of the run, in output order (route index, then repetition)."""
+    return [EpisodeTask(i, k, route) for i, route in enumerate(suite.routes)
+            for k in range(repetitions)]
+
+
+def _resumed(spec: RunSpec, tasks: list[EpisodeTask]) -> dict[tuple[int, int], RouteResult]:
+    """The finished records of ``spec.out_dir``, by task key."""
+    where = spec.out_dir / "results.json"
+    for stale in spec.out_dir.glob(".*.tmp"):  # temp files of a killed atomic write
+        stale.unlink(missing_ok=True)
+    if not where.is_file():
+        return {}
+    try:
+        results, meta = read_run(spec.out_dir)
+    except LeaderboardFormatError as e:
+        raise ResumeError(f"--resume: {e}") from None
+    theirs = (meta.agent, meta.suite, meta.profile, meta.repetitions, meta.total_routes)
+    ours = (spec.agent_name, spec.suite.name, spec.profile, spec.repetitions, spec.total)
+    if theirs != ours:
+        names = ("agent", "suite", "profile", "repetitions", "records")
+        diff = "; ".join(f"{n} {a!r} there, {b!r} now" for n, a, b in zip(names, theirs, ours)
+                         if a != b)
+        raise ResumeError(f"--resume: {where} holds another run ({diff}); use another --out "
+                          "or the same options")
+    by_name = {(t.route.route_id, t.repetition): t.key for t in tasks}
+    kept: dict[tuple[int, int], RouteResult] = {}
+    for r in results:
+        key = by_name.get((r.route_id, r.repetition))
+        if key is None:
+            raise ResumeError(f"--resume: {where} has record {r.record_name}, which is not in "
+                              f"this run's routes; use the same --route-ids")
+        kept.setdefault(key, r)
+    return kept
+
+
+class _Writer:
+    """Keeps the records and rewrites the run directory after each one."""
+
+    def __init__(self, spec: RunSpec, kept: dict[tuple[int, int], RouteResult]):
+        self.spec, self.records = spec, dict(kept)
+
+    def ordered(self) -> tuple[RouteResult, ...]:
+        return tuple(self.records[k] for k in sorted(self.records))
+
+    def add(self, task: EpisodeTask, result: RouteResult) -> None:
+        if task.key in self.records:
+            return  # never twice (a late duplicate from a retried worker)
+        self.records[task.key] = result
+        self.flush()
+
+    def flush(self) -> None:
+        s = self.spec
+        write_run(s.out_dir, self.ordered(), agent=s.agent_name, suite=s.suite.name,
+                  profile=s.profile, repetitions=s.repetitions, total_routes=s.total)
+
+
+def run_suite(spec: RunSpec,
+              on_start: Callable[[list[EpisodeTask], int], None] | None = None,
+              on_progress: Callable[[EpisodeProgress], None] | None = None,
+              on_result: Callable[[EpisodeTask, RouteResult], None] | None = None,
+              work_fn: WorkFn = run_episode) -> RunOutcome:
+    """Run (or resume) ``spec`` and write its files.
+
+    Args:
+        spec: the run.
+        on_start: called with the tasks still to run and the number of kept records.
+        on_progress: live progress of running records.
+        on_result: called after each new record is written.
+        work_fn: what drives one record (tests replace it).
+
+    Raises:
+        ResumeError: ``spec.resume`` and ``out_dir`` holds a different run.
+    """
+    if spec.episode.profile != spec.profile:
+        raise ValueError(f"episode profile {spec.episode.profile!r} != run profile "
+                         f"{spec.profile!r}")
+    tasks = plan_tasks(spec.suite, spec.repetitions)
+    kept = _resumed(spec, tasks) if spec.resume else {}
+    todo = [t for t in tasks if t.key not in kept]
+    writer = _Writer(spec, kept)
+    writer.flush()  # a valid results.json from the start (progress [kept, total])
+    if on_start is not None:
+        on_start(todo, len(kept))
+
+    def handle(task: EpisodeTask, result: RouteResult) -> None:
+        writer.add(task, result)
+        if on_result is not None:
+            on_result(task, result)
+
+    interrupted = False
+    try:
+        run_tasks(todo, spec.episode, spec.pool, handle, on_progress, work_fn=work_fn)
+    except KeyboardInterrupt:
+        interrupted = True
+        writer.flush()
+    return RunOutcome(writer.ordered(), spec.total, len(kept), interrupted)

@@ -1,0 +1,107 @@
+"""The process pool: every task gets exactly one record, dead workers are retried once."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import pytest
+
+from harness.runner.episode import EpisodeConfig, EpisodeProgress, EpisodeTask
+from harness.runner.pool import Backend, PoolConfig, run_tasks
+from metrics.records import RouteResult, RouteStatus
+from routes.spec import RouteSpec
+
+CONFIG = EpisodeConfig(agent="unused")
+
+
+def _tasks(n: int, reps: int = 1) -> list[EpisodeTask]:
+    return [EpisodeTask(i, k, RouteSpec(route_id=str(i), town="town01",
+                                        keypoints=((0.0, 0.0), (30.0, 40.0))))
+            for i in range(n) for k in range(reps)]
+
+
+def _ok(task, config, report) -> RouteResult:
+    if report is not None:
+        report(EpisodeProgress(task.key, 50.0, 1.0, 0.1))
+    return RouteResult(task.route.route_id, task.repetition, RouteStatus.COMPLETED, (),
+                       100.0, 50.0, 1.0 + task.index, 0.0, "town01", "Clear", "Noon",
+                       extras={"pid": os.getpid()})
+
+
+def _die_on_route_1(task, config, report) -> RouteResult:
+    if task.index == 1:
+        os._exit(3)
+    return _ok(task, config, report)
+
+
+def _die_first_attempt(task, config, report) -> RouteResult:
+    marker = os.environ["IB_TEST_MARKER"] + f".{task.index}"
+    if task.index == 0 and not os.path.exists(marker):
+        open(marker, "w").close()
+        os._exit(4)
+    return _ok(task, config, report)
+
+
+def _hang(task, config, report) -> RouteResult:
+    if task.index == 0:
+        time.sleep(60)
+    return _ok(task, config, report)
+
+
+TWO = PoolConfig(workers=2)
+
+
+def _collect(tasks, work_fn, pool=TWO, progress=None):
+    got: dict[tuple[int, int], RouteResult] = {}
+
+    def on_result(task, result):
+        assert task.key not in got, "a record was delivered twice"
+        got[task.key] = result
+
+    run_tasks(tasks, CONFIG, pool, on_result, progress, work_fn=work_fn)
+    return got
+
+
+def test_every_task_once_across_two_workers():
+    seen = []
+    got = _collect(_tasks(5, reps=2), _ok, progress=seen.append)
+    assert sorted(got) == [(i, k) for i in range(5) for k in range(2)]
+    assert all(r.status is RouteStatus.COMPLETED for r in got.values())
+    assert {r.extras["pid"] for r in got.values()} - {os.getpid()}, "ran in the parent"
+    assert seen and all(isinstance(p, EpisodeProgress) for p in seen)
+
+
+def test_worker_death_twice_is_simulation_crashed_and_suite_goes_on():
+    got = _collect(_tasks(3), _die_on_route_1)
+    assert sorted(got) == [(0, 0), (1, 0), (2, 0)]
+    crashed = got[(1, 0)]
+    assert crashed.status is RouteStatus.SIMULATION_CRASHED
+    assert "exit code 3" in crashed.extras["failure"]
+    assert "2 attempt(s)" in crashed.extras["failure"]
+    assert crashed.route_completion == 0.0
+    assert crashed.route_length_m == pytest.approx(50.0)  # keypoint polyline 3-4-5
+    assert got[(0, 0)].status is RouteStatus.COMPLETED
+
+
+def test_worker_death_once_is_retried(tmp_path, monkeypatch):
+    monkeypatch.setenv("IB_TEST_MARKER", str(tmp_path / "died"))
+    got = _collect(_tasks(2), _die_first_attempt, PoolConfig(workers=1))
+    assert got[(0, 0)].status is RouteStatus.COMPLETED
+    assert (tmp_path / "died.0").exists()
+
+
+def test_silent_worker_is_killed():
+    pool = PoolConfig(workers=2, silence_limit_s=1.0, max_attempts=1)
+    start = time.monotonic()
+    got = _collect(_tasks(2), _hang, pool)
+    assert time.monotonic() - start < 20
+    assert got[(0, 0)].status is RouteStatus.SIMULATION_CRASHED
+    assert "silent" in got[(0, 0)].extras["failure"]
+    assert got[(1, 0)].status is RouteStatus.COMPLETED
+
+
+def test_pool_config_rejects_zero_workers():
+    with pytest.raises(ValueError):
+        PoolConfig(workers=0)
+    assert Backend("ray") is Backend.RAY

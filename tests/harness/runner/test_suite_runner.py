@@ -1,0 +1,143 @@
+"""The suite loop: order, resume (also after SIGKILL), nothing lost or duplicated."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from harness.runner.episode import EpisodeConfig
+from harness.runner.pool import PoolConfig
+from harness.runner.suite_runner import ResumeError, RunSpec, plan_tasks, run_suite
+from metrics.io import read_run, write_run
+from metrics.records import RouteResult, RouteStatus
+from routes.load import parse_suite
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def _suite(n: int = 4):
+    return parse_suite({
+        "version": 1, "suite": "fake", "default_profile": "lb1",
+        "routes": [{"route_id": f"r{i}", "town": "town01", "keypoints": [[0, 0], [100, 0]],
+                    "weather": "Clear", "daytime": "Noon", "traffic_density": 0.0,
+                    "pedestrian_density": 0.0, "seed": 10 * i} for i in range(n)],
+    }, "fake.json")
+
+
+def fake_work(task, config, report):
+    """Deterministic in (route, repetition, seed); finishes out of order."""
+    time.sleep(0.02 * ((task.index * 7 + task.repetition * 3) % 4))
+    seed = task.route.seed + config.seed_offset + task.repetition
+    return RouteResult(task.route.route_id, task.repetition, RouteStatus.COMPLETED, (),
+                       float(seed % 100), 100.0, float(seed), 0.0, "town01", "Clear", "Noon")
+
+
+def _spec(out: Path, workers: int = 1, resume: bool = False, reps: int = 2) -> RunSpec:
+    return RunSpec(suite=_suite(), agent_name="fake", out_dir=out, profile="lb1",
+                   repetitions=reps, resume=resume,
+                   episode=EpisodeConfig(agent="fake", profile="lb1"),
+                   pool=PoolConfig(workers=workers))
+
+
+def _records(out: Path) -> list[dict]:
+    data = json.loads((out / "results.json").read_text())
+    return data["_checkpoint"]["records"]
+
+
+def test_order_and_records_do_not_depend_on_worker_count(tmp_path):
+    one = run_suite(_spec(tmp_path / "w1", workers=1), work_fn=fake_work)
+    two = run_suite(_spec(tmp_path / "w2", workers=2), work_fn=fake_work)
+    keys = [(r.route_id, r.repetition) for r in one.results]
+    assert keys == [(f"r{i}", k) for i in range(4) for k in range(2)]
+    assert one.results == two.results
+    assert _records(tmp_path / "w1") == _records(tmp_path / "w2")
+    assert [r["route_id"] for r in _records(tmp_path / "w1")][:2] == [
+        "RouteScenario_r0_rep0", "RouteScenario_r0_rep1"]
+
+
+def test_resume_runs_only_the_missing_records(tmp_path):
+    spec = _spec(tmp_path)
+    tasks = plan_tasks(spec.suite, 2)
+    done = [fake_work(t, spec.episode, None) for t in tasks[:3]]
+    write_run(tmp_path, done, agent="fake", suite="fake", profile="lb1", repetitions=2,
+              total_routes=8)
+    ran = []
+    outcome = run_suite(replace(spec, resume=True),
+                        on_result=lambda task, result: ran.append(task.key),
+                        work_fn=fake_work)
+    assert outcome.kept == 3 and not outcome.interrupted
+    assert sorted(ran) == [t.key for t in tasks[3:]]
+    results, meta = read_run(tmp_path)
+    assert [(r.route_id, r.repetition) for r in results] == [
+        (t.route.route_id, t.repetition) for t in tasks]
+    assert tuple(results) == outcome.results
+
+
+def test_resume_refuses_another_run(tmp_path):
+    write_run(tmp_path, [], agent="other", suite="fake", profile="lb1", repetitions=2,
+              total_routes=8)
+    with pytest.raises(ResumeError, match="agent 'other' there, 'fake' now"):
+        run_suite(_spec(tmp_path, resume=True), work_fn=fake_work)
+
+
+def test_resume_refuses_records_outside_the_run(tmp_path):
+    stray = RouteResult("zz", 0, RouteStatus.COMPLETED, (), 100.0, 100.0, 1.0, 0.0,
+                        "town01", "Clear", "Noon")
+    write_run(tmp_path, [stray], agent="fake", suite="fake", profile="lb1", repetitions=2,
+              total_routes=8)
+    with pytest.raises(ResumeError, match="RouteScenario_zz_rep0"):
+        run_suite(_spec(tmp_path, resume=True), work_fn=fake_work)
+
+
+DRIVER = """
+import sys, time
+sys.path.insert(0, {tests!r})
+from pathlib import Path
+import test_suite_runner as t
+from harness.runner.suite_runner import run_suite
+
+def slow(task, config, report):
+    time.sleep(0.4)
+    return t.fake_work(task, config, report)
+
+run_suite(t._spec(Path({out!r}), workers=2, resume=True), work_fn=slow)
+"""
+
+
+def test_sigkill_mid_suite_then_resume_loses_and_duplicates_nothing(tmp_path):
+    out = tmp_path / "run"
+    script = tmp_path / "driver.py"
+    script.write_text(textwrap.dedent(DRIVER.format(tests=str(Path(__file__).parent),
+                                                    out=str(out))))
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, str(script)], cwd=ROOT, env=env,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if (out / "results.json").exists() and len(_records(out)) >= 3:
+                break
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers, mid-suite
+    finally:
+        proc.wait(10)
+    before = _records(out)
+    assert 3 <= len(before) < 8, "the kill should land mid-suite"
+    outcome = run_suite(_spec(out, workers=2, resume=True), work_fn=fake_work)
+    after = _records(out)
+    assert not list(out.glob(".*.tmp")), "a temp file of the killed writer was left"
+    names = [r["route_id"] for r in after]
+    assert len(names) == len(set(names)) == 8
+    assert outcome.kept == len(before)
+    kept = {r["route_id"]: r for r in before}
+    assert all(r == kept[r["route_id"]] | {"index": r["index"]} for r in after
+               if r["route_id"] in kept)
