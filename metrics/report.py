@@ -197,13 +197,13 @@ def rescore(
     """
     ckpt = read_checkpoint(path)
     scored: list[ScoredRoute]
-    if ckpt.has_ib and not messages_only:
-        results, meta = read_results(path)
-        prof = get_profile(profile if profile is not None else meta.profile)
+    results, meta = read_results(path) if ckpt.has_ib else ([], None)
+    default = meta.profile if meta is not None else "lb1"
+    prof = get_profile(profile if profile is not None else default)
+    if meta is not None and not messages_only:
         scored = [score_result(r, prof) for r in results]
         source = "typed events"
     else:
-        prof = get_profile(profile if profile is not None else "lb1")
         scored = [rescore_record(r, prof) for r in ckpt.records]
         source = "messages"
     file_keys = {k for r in ckpt.records for k, _ in r.infractions}

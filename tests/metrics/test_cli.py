@@ -1,0 +1,96 @@
+"""ib-report as a subprocess: round trip, foreign files, bad input (one line, exit 2)."""
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from metrics.io.run import write_run
+from metrics.records import EventKind
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "metrics.cli", *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=60)
+
+
+def _numbers(out: str) -> dict[str, tuple[str, str]]:
+    rows = {}
+    for line in out.splitlines()[2:]:
+        m = re.match(r"^(.*?)\s{2,}(\S+)\s+(\S+)$", line)
+        if m:
+            rows[m[1].strip()] = (m[2], m[3])
+    return rows
+
+
+@pytest.fixture
+def run_dir(tmp_path, route, ev, lb1_case):
+    results = [
+        lb1_case,
+        route("1", rc=62.5, events=[ev(EventKind.STOP, other_id=4),
+                                    ev(EventKind.OUTSIDE_ROUTE_LANES, value=12.34,
+                                       detail=(("distance_m", 77.125),))]),
+        route("2", 1, rc=100.0),
+    ]
+    write_run(tmp_path / "run", results, agent="expert", suite="longest6-like",
+              profile="longest6", repetitions=2, total_routes=4)
+    return tmp_path / "run"
+
+
+def test_round_trip_rescore_gives_stored_numbers(run_dir):
+    stored = json.loads((run_dir / "results.json").read_text())["_checkpoint"]["global_record"]
+    for extra in ((), ("--messages-only",)):
+        proc = _cli("--rescore", run_dir / "results.json", *extra)
+        assert proc.returncode == 0, proc.stderr
+        nums = _numbers(proc.stdout)
+        for label, key in (("DS (mean over records)", "score_composed"),
+                           ("RC (mean over records)", "score_route"),
+                           ("IS (mean over records)", "score_penalty")):
+            recomputed, on_file = nums[label]
+            assert recomputed == on_file == f"{stored['scores'][key]:.3f}"
+        assert nums["collisions_vehicle per km"][0] == nums["collisions_vehicle per km"][1]
+        offroad = stored["infractions"]["outside_route_lanes"]
+        assert nums["outside_route_lanes (off-road %)"][0] == f"{offroad:.3f}"
+        assert "profile longest6" in proc.stdout
+
+
+def test_rescore_under_another_profile_changes_is(run_dir):
+    nums = _numbers(_cli("--rescore", run_dir / "results.json", "--profile", "lb1").stdout)
+    recomputed, on_file = nums["IS (mean over records)"]
+    assert float(recomputed) < float(on_file)  # the stop now costs 0.8
+
+
+def test_legacy_per_km_option(run_dir):
+    proc = _cli("--rescore", run_dir / "results.json", "--per-km", "lb1-pre2020")
+    assert proc.returncode == 0 and "per-km formula lb1-pre2020" in proc.stdout
+
+
+def test_leaderboard_merge(run_dir, tmp_path):
+    out = tmp_path / "lb" / "leaderboard.csv"
+    proc = _cli(run_dir, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    assert out.is_file() and out.with_suffix(".md").is_file() and out.with_suffix(".png").is_file()
+    assert out.read_text().splitlines()[0].startswith("agent,suite,profile,runs,evaluations")
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("--rescore", "{tmp}/nope.json"), "cannot read"),
+    (("--rescore", "{tmp}/bad.json"), "not a leaderboard checkpoint JSON"),
+    (("--rescore", "{tmp}/bad.json", "--profile", "lb9"), "choose one of: lb1, longest6, lb2"),
+    (("--rescore", "{tmp}/bad.json", "--per-km", "x"), "unknown --per-km formula"),
+    (("{tmp}",), "no results.json"),
+    ((), "nothing to do"),
+    (("--frobnicate",), "unrecognized arguments"),
+])
+def test_bad_input_one_line_exit_2(tmp_path, args, needle):
+    (tmp_path / "bad.json").write_text('{"records": []}')
+    proc = _cli(*(a.format(tmp=tmp_path) for a in args))
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr
