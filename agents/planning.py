@@ -1,0 +1,384 @@
+"""The privileged route planner shared by the expert and the rule-based agent.
+
+Each tick it turns the privileged view (ego, actors, governing light or stop
+sign, dense route) into a target speed and an aim point for the PID
+controllers. The target speed is the smallest of:
+
+* the cruise speed (the lane's speed limit, capped by the config);
+* the curvature-limited speed over the look-ahead, reachable with the
+  comfortable deceleration: ``min_d sqrt(a_lat/|kappa(d)| + 2 a d)``;
+* one *stop constraint* per reason: "be at speed ``v_p`` after travelling at
+  most ``d`` m" gives ``sqrt(v_p^2 + 2 a_comf max(d, 0))``. Reasons: a red (or
+  stoppable yellow) light, a stop sign not yet served, an actor in the route
+  corridor ahead (both agents), and, for the expert only, a predicted box
+  overlap of the ego's rollout along the route with an actor's kinematic-bicycle
+  forecast (:mod:`agents.forecast`).
+
+Distances ``d`` are measured for the ego's box centre along the route.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agents.detour import DetourPlanner
+from agents.forecast import boxes, boxes_overlap, curvature_from_yaw_rate, forecast_bicycle
+from agents.route_geometry import LateralOffset, RouteGeometry, RouteTracker, path_poses
+from agents.scene import ActorHistory, HazardKind, Scene
+from harness.world.layout import LightState, RoadOption
+from harness.world.state import ActorClass
+
+JUNCTION_COMMANDS = (int(RoadOption.LEFT), int(RoadOption.RIGHT), int(RoadOption.STRAIGHT))
+
+
+class Reason(enum.Enum):
+    """Why the target speed is what it is (the binding constraint)."""
+
+    CRUISE = "cruise"
+    CURVE = "curve"
+    LIGHT = "light"
+    STOP_SIGN = "stop_sign"
+    OBSTACLE = "obstacle"  # an actor in the route corridor ahead
+    PEDESTRIAN = "pedestrian"  # a pedestrian in the corridor ahead
+    FORECAST = "forecast"  # predicted box overlap (expert)
+    ROUTE_END = "route_end"
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Planner settings (speeds m/s, distances m, accelerations m/s^2, times s).
+
+    Attributes:
+        use_forecast: forecast actors and brake on predicted overlap (expert);
+            False brakes on current corridor overlap only (rule-based).
+        max_speed: cap on the cruise speed.
+        default_speed_limit: cruise speed when the map gives no limit.
+        lateral_accel: curve speed ``sqrt(lateral_accel / |kappa|)``.
+        comfort_decel: deceleration of every planned stop.
+        hard_decel: the largest deceleration used to decide a red light is
+            still stoppable.
+        accel: acceleration of the ego rollout.
+        aim_base, aim_gain, aim_max: aim point ``clip(base + gain v, base, max)``
+            ahead of the ego's projection on the path.
+        line_margin: the ego's front bumper stops this far before a stop line.
+        stop_area: a stop sign counts as served when the ego stood still with its
+            front within this distance of the line.
+        stop_wait: how long to stand at a stop sign.
+        corridor_margin: lateral margin of the route corridor, each side.
+        corridor_min, corridor_time: corridor length ahead of the front bumper,
+            ``max(min, v time + v^2 / (2 comfort_decel))``.
+        follow_gap, follow_headway: standstill gap and time headway behind a
+            leader (bumper to bumper).
+        pedestrian_gap: standstill gap before a pedestrian.
+        detection_radius: actors further than this are ignored.
+        horizon_junction, horizon_road: forecast horizons (TransFuser autopilot:
+            4 s in junctions, 1 s elsewhere; we use 2 s on roads).
+        forecast_dt: forecast time step.
+        forecast_margin: lateral margin added to the ego box in the forecast.
+        forecast_length_margin: added to the ego box length (front).
+        conflict_margin: the ego centre stops this far before a predicted conflict.
+        junction_lookahead: forecast with the junction horizon when a junction
+            segment of the route starts within this distance.
+        creep_after, creep_time, creep_speed: when stopped this long by
+            forecasts only, ignore them for ``creep_time`` at ``creep_speed``.
+        detour: plan local detours around static obstacles in the lane.
+        detour_still_time: an actor still for this long counts as static.
+        detour_range: look for static obstacles this far ahead of the bumper.
+        detour_speed: speed cap while on a detour.
+        detour_ramp_gain, detour_ramp_min, detour_ramp_max: ramp length of the
+            sideways shift ``clip(gain v + 6, 8, max)``; no detour if less than
+            ``min`` is left.
+        detour_free_behind: a same-direction target lane must be free this far
+            behind the ego.
+        detour_free_opposite: an opposite target lane must be free this far
+            beyond the end of the detour (rule-based: no forecast).
+        detour_scan_radius: actors this close are checked before a detour.
+        static_gap: standstill gap before a static obstacle (room to pull out).
+    """
+
+    use_forecast: bool = True
+    max_speed: float = 10.0
+    default_speed_limit: float = 8.34
+    lateral_accel: float = 2.5
+    comfort_decel: float = 3.0
+    hard_decel: float = 6.0
+    accel: float = 2.0
+    aim_base: float = 2.0
+    aim_gain: float = 0.35
+    aim_max: float = 8.0
+    line_margin: float = 0.8
+    stop_area: float = 4.0
+    stop_wait: float = 1.0
+    corridor_margin: float = 0.3
+    corridor_min: float = 8.0
+    corridor_time: float = 1.5
+    follow_gap: float = 3.0
+    follow_headway: float = 0.8
+    pedestrian_gap: float = 4.0
+    detection_radius: float = 40.0
+    horizon_junction: float = 4.0
+    horizon_road: float = 2.0
+    forecast_dt: float = 0.2
+    forecast_margin: float = 0.25
+    forecast_length_margin: float = 0.5
+    conflict_margin: float = 2.0
+    junction_lookahead: float = 15.0
+    creep_after: float = 20.0
+    creep_time: float = 2.0
+    creep_speed: float = 2.0
+    detour: bool = True
+    detour_still_time: float = 4.0
+    detour_range: float = 25.0
+    detour_speed: float = 5.0
+    detour_ramp_gain: float = 2.0
+    detour_ramp_min: float = 5.0
+    detour_ramp_max: float = 16.0
+    detour_free_behind: float = 20.0
+    detour_free_opposite: float = 40.0
+    detour_scan_radius: float = 100.0
+    static_gap: float = 5.0
+
+
+EXPERT = PlannerConfig()
+"""The expert: forecasts, detours."""
+RULE_BASED = PlannerConfig(use_forecast=False, detour_free_opposite=60.0)
+"""PlanT-style rule-based baseline: current corridor overlap only."""
+
+
+@dataclass(frozen=True)
+class Plan:
+    """One tick's plan.
+
+    Attributes:
+        target_speed: m/s (>= 0).
+        aim: (2,) world aim point for the lateral controller, m.
+        reason: the binding constraint.
+        s: the ego's progress along the route, m.
+        stop_distance: the binding stop constraint's ``d`` (inf if none), m.
+    """
+
+    target_speed: float
+    aim: np.ndarray
+    reason: Reason
+    s: float
+    stop_distance: float = math.inf
+
+
+@dataclass
+class _Constraints:
+    speed: float = math.inf
+    reason: Reason = Reason.CRUISE
+    distance: float = math.inf
+    items: list[tuple[float, float, Reason]] = field(default_factory=list)
+
+    def add_speed(self, v: float, reason: Reason) -> None:
+        if v < self.speed:
+            self.speed, self.reason, self.distance = v, reason, math.inf
+
+    def add_stop(self, d: float, v_p: float, decel: float, reason: Reason) -> None:
+        v = math.sqrt(max(v_p, 0.0) ** 2 + 2.0 * decel * max(d, 0.0))
+        self.items.append((d, v_p, reason))
+        if v < self.speed:
+            self.speed, self.reason, self.distance = v, reason, d
+
+
+class Planner:
+    """Stateful per-route planner; call :meth:`reset` with the route first."""
+
+    def __init__(self, config: PlannerConfig = EXPERT) -> None:
+        self.config = config
+        self.geometry: RouteGeometry | None = None
+        self.tracker: RouteTracker | None = None
+
+    def reset(self, route) -> None:
+        """Start a route (a DenseRoute-like object)."""
+        self.geometry = RouteGeometry.from_dense(route)
+        self.tracker = RouteTracker(self.geometry)
+        self.history = ActorHistory()
+        self.served_stops: set[int] = set()
+        self._light_decision: tuple[int, bool] | None = None
+        self._stopped_since: float | None = None
+        self._forecast_block_since: float | None = None
+        self._creep_until = -math.inf
+        self.detour = DetourPlanner(self.config, self.geometry)
+        self.offset: LateralOffset | None = None
+
+    # ------------------------------------------------------------------ main
+    def plan(self, scene: Scene) -> Plan:
+        """Plan one tick for ``scene``."""
+        if self.geometry is None or self.tracker is None:
+            raise RuntimeError("Planner.plan called before reset(route)")
+        c, g, ego = self.config, self.geometry, scene.ego
+        s_ego = self.tracker.update(np.array([ego.x, ego.y]))
+        actors = self.history.update(scene)
+        near = actors.within(ego.x, ego.y, c.detection_radius)
+        wide = actors.within(ego.x, ego.y, c.detour_scan_radius)
+        self.offset = self.detour.update(scene, s_ego, wide, self.offset)
+        cons = _Constraints()
+        v_free = self._free_speed(scene, s_ego, cons)
+        self._hazard(scene, s_ego, cons)
+        static_stop = cons.distance
+        self._corridor(scene, s_ego, near, cons)
+        if self.offset is not None:
+            cons.add_speed(c.detour_speed, cons.reason)
+        in_creep = scene.t < self._creep_until
+        if c.use_forecast and not in_creep:
+            before = cons.speed
+            v_plan = v_free if math.isfinite(static_stop) else min(v_free, cons.speed)
+            self._forecast(scene, s_ego, near, v_plan, static_stop, cons)
+            self._update_creep(scene, forecast_binding=cons.speed < before)
+        elif in_creep:
+            cons.add_speed(c.creep_speed, cons.reason)
+        remaining = g.length - s_ego
+        cons.add_stop(remaining + 1.0, 0.0, c.comfort_decel, Reason.ROUTE_END)
+        aim = self._aim(s_ego, ego.speed)
+        return Plan(float(max(cons.speed, 0.0)), aim, cons.reason, s_ego, cons.distance)
+
+    # ------------------------------------------------------------ pieces
+    def _free_speed(self, scene: Scene, s_ego: float, cons: _Constraints) -> float:
+        c, g = self.config, self.geometry
+        limit = scene.speed_limit if scene.speed_limit else c.default_speed_limit
+        cruise = min(limit, c.max_speed)
+        cons.add_speed(cruise, Reason.CRUISE)
+        d = np.arange(0.0, 40.0, 1.0)
+        kappa = np.abs(g.value_at(g.curvature, s_ego + d))
+        v_k = np.sqrt(c.lateral_accel / np.maximum(kappa, 1e-4))
+        v_curve = float(np.min(np.sqrt(v_k**2 + 2.0 * c.comfort_decel * d)))
+        cons.add_speed(v_curve, Reason.CURVE)
+        return min(cruise, v_curve)
+
+    def _hazard(self, scene: Scene, s_ego: float, cons: _Constraints) -> None:
+        c, hz, ego = self.config, scene.hazard, scene.ego
+        if hz is None or hz.distance < -0.5:
+            self._light_decision = None
+            return
+        d_front = hz.distance  # front bumper to the stop line
+        v = ego.speed
+        if hz.kind is HazardKind.TRAFFIC_LIGHT:
+            if hz.state not in (LightState.RED, LightState.YELLOW):
+                self._light_decision = None
+                return
+            # Decide once per light and phase, then keep to it: a stop once begun
+            # is finished, and a yellow run through is not aborted.
+            if self._light_decision is None or self._light_decision[0] != hz.id:
+                decel = c.hard_decel if hz.state == LightState.RED else c.comfort_decel
+                stop = d_front - c.line_margin >= v * v / (2.0 * decel) - 0.5
+                self._light_decision = (hz.id, stop)
+            if self._light_decision[1]:
+                cons.add_stop(d_front - c.line_margin, 0.0, c.comfort_decel, Reason.LIGHT)
+            return
+        if hz.kind is HazardKind.STOP_SIGN and hz.id not in self.served_stops:
+            if ego.speed < 0.1 and d_front <= c.stop_area:
+                if self._stopped_since is None:
+                    self._stopped_since = scene.t
+                if scene.t - self._stopped_since >= c.stop_wait:
+                    self.served_stops.add(hz.id)
+                    self._stopped_since = None
+                    return
+            else:
+                self._stopped_since = None
+            cons.add_stop(d_front - c.line_margin, 0.0, c.comfort_decel, Reason.STOP_SIGN)
+
+    def _corridor(self, scene: Scene, s_ego: float, actors, cons: _Constraints) -> None:
+        """Actors overlapping the ego box swept along the path ahead (now)."""
+        c, ego = self.config, scene.ego
+        if len(actors) == 0:
+            return
+        v = ego.speed
+        look = max(c.corridor_min, v * c.corridor_time + v * v / (2 * c.comfort_decel))
+        look += c.follow_gap + c.follow_headway * v
+        step = 1.0
+        ds = np.arange(step, look + step, step)  # front-bumper distances ahead
+        px, py, pyaw = path_poses(self.geometry, s_ego + 0.5 * ego.length + ds - 0.5 * step,
+                                  self.offset)
+        sweep = boxes(px, py, pyaw, step * 1.05, ego.width + 2 * c.corridor_margin)  # (K,5)
+        hit = boxes_overlap(sweep[None, :, :], actors.boxes()[:, None, :])  # (N, K)
+        rows = np.nonzero(hit.any(axis=1))[0]
+        for i in rows:
+            k = int(np.argmax(hit[i]))
+            free = float(ds[k] - step)  # bumper distance to the actor's box
+            if actors.cls[i] == ActorClass.PEDESTRIAN:
+                cons.add_stop(free - c.pedestrian_gap, 0.0, c.comfort_decel, Reason.PEDESTRIAN)
+                continue
+            along = math.cos(actors.yaw[i] - float(pyaw[k]))
+            v_p = max(0.0, actors.speed[i] * along)
+            gap = c.follow_gap + c.follow_headway * min(v, v_p + 2.0)
+            if actors.cls[i] == ActorClass.PARKED or actors.still_for[i] > 1.0:
+                gap = c.static_gap
+            cons.add_stop(free - gap, v_p, c.comfort_decel, Reason.OBSTACLE)
+
+    def _forecast(self, scene: Scene, s_ego: float, actors, v_plan: float,
+                  static_stop: float, cons: _Constraints) -> None:
+        """Brake on predicted overlap of the ego rollout with actor forecasts."""
+        c, ego, g = self.config, scene.ego, self.geometry
+        if len(actors) == 0:
+            return
+        # Skip actors behind the ego moving our way (they would hit us; braking
+        # does not help) and static ones (the corridor handles them).
+        cy, sy = math.cos(ego.yaw), math.sin(ego.yaw)
+        rel_x = (actors.x - ego.x) * cy + (actors.y - ego.y) * sy
+        same_dir = np.cos(actors.yaw - ego.yaw) > 0.5
+        keep = ~((rel_x < -0.5 * ego.length) & same_dir) & (actors.cls != ActorClass.PARKED)
+        keep &= ~((actors.speed < 0.05) & (actors.cls != ActorClass.PEDESTRIAN))
+        idx = np.nonzero(keep)[0]
+        if idx.size == 0:
+            return
+        ahead = g.commands[(g.s >= s_ego) & (g.s <= s_ego + c.junction_lookahead)]
+        junction = bool(np.isin(ahead, JUNCTION_COMMANDS).any())
+        horizon = c.horizon_junction if junction else c.horizon_road
+        steps = max(1, int(round(horizon / c.forecast_dt)))
+        # Ego rollout along the (offset) path: accelerate to v_plan, never past
+        # a static stop point (light / stop sign).
+        s_roll = speed_rollout(ego.speed, v_plan, c.accel, c.comfort_decel,
+                               c.forecast_dt, steps)
+        s_roll = np.minimum(s_roll, max(static_stop, 0.0))
+        ex, ey, eyaw = path_poses(g, s_ego + s_roll, self.offset)
+        fwd = 0.5 * c.forecast_length_margin
+        ego_boxes = boxes(ex + fwd * np.cos(eyaw), ey + fwd * np.sin(eyaw), eyaw,
+                          ego.length + c.forecast_length_margin,
+                          ego.width + 2 * c.forecast_margin)  # (T, 5)
+        a = actors.take(idx)
+        kappa = curvature_from_yaw_rate(a.speed, a.yaw_rate)
+        kappa = np.where(a.cls == ActorClass.PEDESTRIAN, 0.0, kappa)
+        f = forecast_bicycle(a.x, a.y, a.yaw, a.speed, kappa, a.accel, c.forecast_dt, steps)
+        fb = boxes(f.x, f.y, f.yaw, a.length[:, None], a.width[:, None])  # (N, T, 5)
+        hit = boxes_overlap(ego_boxes[None], fb)  # (N, T)
+        if not hit.any():
+            return
+        k = int(np.argmax(hit.any(axis=0)))  # first conflicting step
+        cons.add_stop(float(s_roll[k]) - c.conflict_margin, 0.0, c.comfort_decel,
+                      Reason.FORECAST)
+
+    def _update_creep(self, scene: Scene, forecast_binding: bool) -> None:
+        c = self.config
+        stopped = scene.ego.speed < 0.1
+        if forecast_binding and stopped:
+            if self._forecast_block_since is None:
+                self._forecast_block_since = scene.t
+            elif scene.t - self._forecast_block_since > c.creep_after:
+                self._creep_until = scene.t + c.creep_time
+                self._forecast_block_since = None
+        else:
+            self._forecast_block_since = None
+
+    def _aim(self, s_ego: float, speed: float) -> np.ndarray:
+        c = self.config
+        look = float(np.clip(c.aim_base + c.aim_gain * speed, c.aim_base, c.aim_max))
+        x, y, _ = path_poses(self.geometry, np.array([s_ego + look]), self.offset)
+        return np.array([float(x[0]), float(y[0])])
+
+
+def speed_rollout(v0: float, v_target: float, accel: float, decel: float, dt: float,
+                  steps: int) -> np.ndarray:
+    """Distance travelled, (steps,) m at ``dt, 2 dt, ...``, when the speed moves
+    from ``v0`` to ``v_target`` at ``accel`` (speeding up) or ``decel`` (slowing
+    down), then holds."""
+    t = dt * np.arange(1, steps + 1)
+    rate = accel if v_target >= v0 else -decel
+    t_ch = abs(v_target - v0) / max(abs(rate), 1e-9)
+    tc = np.minimum(t, t_ch)
+    return v0 * tc + 0.5 * rate * tc**2 + v_target * (t - tc)

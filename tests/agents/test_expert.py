@@ -1,0 +1,197 @@
+"""Closed-loop tests of the expert in a scripted world (tests/agents/conftest.py),
+driven by the benchmark's own ego dynamics."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from agents.api import Track
+from agents.expert import ExpertAgent
+from agents.planning import Reason
+
+
+def _agent(town_map=None):
+    a = ExpertAgent()
+    a.setup(None)
+    a.town_map = town_map
+    return a
+
+
+def _log(w):
+    return np.array(w.log)  # t, s, speed, lateral
+
+
+def test_setup_track_and_no_sensors():
+    a = _agent()
+    assert a.track is Track.PRIVILEGED and a.sensors() == []
+
+
+@pytest.mark.parametrize("left", [True, False])
+@pytest.mark.parametrize("radius", [8.0, 25.0])
+def test_follows_curves_within_half_a_metre_at_curve_speed(world_kit, left, radius):
+    route = world_kit.curved(radius=radius, left=left)
+    w = world_kit.ScriptedWorld(route)
+    w.run(_agent(), 25.0)
+    log = _log(w)
+    on = log[log[:, 1] < route.length_m - 3]
+    assert np.abs(on[:, 3]).max() < 0.5
+    curve = log[(log[:, 1] > 32) & (log[:, 1] < 28 + radius * math.pi / 2)]
+    assert curve[:, 2].max() < math.sqrt(2.5 * radius) * 1.1  # lateral accel ~2.5 m/s^2
+    # stops at the end of the route, just past its last point
+    assert log[-1, 2] == 0.0 and route.length_m < log[-1, 1] < route.length_m + 2.0
+
+
+def test_stops_at_red_light_stop_line_then_goes_on_green(world_kit):
+    ls = world_kit.LightState
+    sig = world_kit.Signal(7, 60.0, lambda t: ls.RED if t < 20.0 else ls.GREEN)
+    w = world_kit.ScriptedWorld(world_kit.straight(), signals=[sig])
+    a = _agent()
+    w.run(a, 19.0)
+    front = w.ego_s_lat()[0] + 0.5 * w.ego.params.length
+    assert w.ego.speed == 0.0 and a.last_plan.reason is Reason.LIGHT
+    assert 59.0 < front < 60.0  # front bumper stopped just before the line
+    w.run(a, 6.0)
+    assert w.ego_s_lat()[0] > 70.0  # went on after the green
+
+
+def test_runs_a_yellow_it_cannot_stop_for_but_stops_for_an_early_one(world_kit):
+    ls = world_kit.LightState
+    # Alone, the ego cruises at ~8.3 m/s with its front ~6 m before the line at
+    # t = 7.9 s: stopping would need ~5.8 m/s^2 > the comfortable 3.
+    late = world_kit.Signal(7, 60.0, lambda t: ls.GREEN if t < 7.9 else ls.YELLOW)
+    w = world_kit.ScriptedWorld(world_kit.straight(), signals=[late])
+    w.run(_agent(), 12.0)
+    log = _log(w)
+    assert log[log[:, 0] > 4.0, 2].min() > 7.0 and w.ego_s_lat()[0] > 70.0
+    early = world_kit.Signal(7, 60.0, lambda t: ls.GREEN if t < 5.0 else ls.YELLOW)
+    w = world_kit.ScriptedWorld(world_kit.straight(), signals=[early])
+    w.run(_agent(), 12.0)
+    assert w.ego.speed == 0.0 and w.ego_s_lat()[0] + 2.45 < 60.0
+
+
+def test_full_stop_at_stop_sign_then_goes(world_kit):
+    w = world_kit.ScriptedWorld(world_kit.straight(), signals=[world_kit.Signal(3, 50.0)])
+    w.run(_agent(), 20.0)
+    log = _log(w)
+    front = log[:, 1] + 0.5 * w.ego.params.length
+    stopped = (log[:, 2] < 0.1) & (log[:, 0] > 2.0)
+    assert stopped.any()
+    assert (front[stopped] < 50.0).all() and (front[stopped] > 46.0).all()
+    assert log[-1, 1] > 80.0
+
+
+def test_yields_to_crossing_pedestrian(world_kit):
+    k = world_kit
+    ped = k.actor(1, k.ActorClass.PEDESTRIAN, 40.0, -8.0, math.pi / 2, 1.4, start=1.0,
+                  length=0.5, width=0.5)
+    w = k.ScriptedWorld(k.straight(), actors=[ped])
+    w.run(_agent(), 20.0)
+    assert w.collisions == []
+    assert _log(w)[60:, 2].min() < 0.5  # stopped (or nearly) for it
+    assert w.ego_s_lat()[0] > 60.0  # and went on after it crossed
+
+
+def _time_at_x(world_kit, x):
+    """When the ego, alone, reaches ``x`` on the straight route."""
+    w = world_kit.ScriptedWorld(world_kit.straight())
+    w.run(_agent(), 20.0, until=lambda w: w.ego.x >= x)
+    return w.t
+
+
+def test_brakes_for_crossing_vehicle_predicted_to_collide(world_kit):
+    k = world_kit
+    t_star = _time_at_x(k, 60.0)
+    # A car crossing the route at x = 60 that arrives exactly when the ego would.
+    car = k.actor(2, k.ActorClass.VEHICLE, 60.0, -8.0 * t_star, math.pi / 2, 8.0)
+    w = k.ScriptedWorld(k.straight(), actors=[car])
+    a = _agent()
+    reasons = []
+    for _ in range(400):
+        w.step(a)
+        reasons.append(a.last_plan.reason)
+    assert w.collisions == []
+    assert Reason.FORECAST in reasons
+    # It braked before the crossing car was in its corridor.
+    first = reasons.index(Reason.FORECAST)
+    assert Reason.OBSTACLE not in reasons[:first]
+
+
+def test_no_brake_for_parallel_vehicles(world_kit):
+    k = world_kit
+    same = k.actor(3, k.ActorClass.VEHICLE, 10.0, 3.5, 0.0, 6.0)  # adjacent lane, overtaken
+    oncoming = k.actor(4, k.ActorClass.VEHICLE, 150.0, 3.5, math.pi, 8.0)
+    w = k.ScriptedWorld(k.straight(), actors=[same, oncoming])
+    a = _agent()
+    reasons = set()
+    for _ in range(400):
+        w.step(a)
+        reasons.add(a.last_plan.reason)
+    assert reasons <= {Reason.CRUISE}
+    assert w.collisions == []
+
+
+def test_follows_a_braking_leader_without_collision(world_kit):
+    k = world_kit
+    # Leader at 6 m/s brakes at 4 m/s^2 from t = 8 s to a stop.
+    def pose(t):
+        tb = max(t - 8.0, 0.0)
+        tb = min(tb, 1.5)
+        x = 30.0 + 6.0 * min(t, 8.0) + 6.0 * tb - 2.0 * tb * tb
+        return x, 0.0, 0.0, max(6.0 - 4.0 * max(t - 8.0, 0.0), 0.0)
+    w = k.ScriptedWorld(k.straight(), actors=[k.ScriptedActor(5, k.ActorClass.VEHICLE, pose)])
+    w.run(_agent(), 20.0)
+    assert w.collisions == []
+    gap = pose(20.0)[0] - 2.4 - (w.ego.x + 2.45)
+    assert w.ego.speed == 0.0 and 1.5 < gap < 6.0
+
+
+def test_detours_around_lane_obstacle_onto_free_opposite_lane(world_kit):
+    k = world_kit
+    obstacle = k.actor(1, k.ActorClass.PARKED, 60.0, 0.0, 0.0, 0.0)
+    w = k.ScriptedWorld(k.straight(), actors=[obstacle])
+    w.run(_agent(k.TwoLaneMap(opposite=True)), 30.0)
+    log = _log(w)
+    assert w.collisions == []
+    assert log[:, 3].max() > 3.0  # went onto the other lane
+    assert abs(log[-1, 3]) < 0.3 and log[-1, 1] > 150.0  # and came back
+
+
+def test_waits_for_oncoming_traffic_before_detour(world_kit):
+    k = world_kit
+    obstacle = k.actor(1, k.ActorClass.PARKED, 60.0, 0.0, 0.0, 0.0)
+    oncoming = k.actor(2, k.ActorClass.VEHICLE, 160.0, 3.5, math.pi, 8.0)
+    w = k.ScriptedWorld(k.straight(), actors=[obstacle, oncoming])
+    w.run(_agent(k.TwoLaneMap(opposite=True)), 30.0)
+    assert w.collisions == []
+    log = _log(w)
+    # on the other lane only after the oncoming car passed the obstacle (t > 12.5 s)
+    assert (log[log[:, 3] > 1.0, 0] > 100.0 / 8.0).all()
+    assert log[-1, 1] > 100.0
+
+
+def test_no_detour_without_a_map(world_kit):
+    k = world_kit
+    obstacle = k.actor(1, k.ActorClass.PARKED, 60.0, 0.0, 0.0, 0.0)
+    w = k.ScriptedWorld(k.straight(), actors=[obstacle])
+    w.run(_agent(None), 20.0)
+    assert w.collisions == [] and w.ego.speed == 0.0
+    assert 60.0 - 2.4 - (w.ego.x + 2.45) > 2.0
+
+
+def test_cost_per_tick_is_small(world_kit):
+    k = world_kit
+    rng = np.random.default_rng(0)
+    actors = [k.actor(i, k.ActorClass.VEHICLE, float(x), float(y), float(h), 5.0)
+              for i, (x, y, h) in enumerate(zip(rng.uniform(0, 80, 30), rng.uniform(-30, 30, 30),
+                                                 rng.uniform(-3, 3, 30), strict=True))]
+    w = k.ScriptedWorld(k.straight(), actors=actors)
+    a = _agent()
+    view = w.view()
+    a.run_step({"privileged": (0, view)}, 0.0)
+    t0 = time.perf_counter()
+    for i in range(50):
+        a.run_step({"privileged": (i, view)}, 0.05 * (i + 1))
+    per_tick = (time.perf_counter() - t0) / 50
+    assert per_tick < 0.01  # budget: a few ms per tick
