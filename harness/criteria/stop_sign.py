@@ -29,6 +29,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from harness.criteria.base import CodeVersion, Criterion, Tick
 from harness.world.layout import LaneIndex, LaneQuery
 from metrics.profiles import LB1_CRITERIA, CriteriaThresholds
@@ -68,6 +70,14 @@ class RunningStopTest(Criterion):
         self._horizon = thresholds.stop_lookahead * thresholds.stop_waypoint_step_m
         self._lane_dot_min = 0.0 if code is CodeVersion.LB1 else _LB2_LANE_DOT_MIN
         self._lengths: dict[LaneIndex, float] = {}
+        # where the proximity test measures from: LB1 the sign, LB2 each area's centre
+        if code is CodeVersion.LB1:
+            refs = [(i, float(sg.position[0]), float(sg.position[1]))
+                    for i, sg in enumerate(self._signs)]
+        else:
+            refs = [(i, a.cx, a.cy) for i, areas in enumerate(self._areas) for a in areas]
+        self._ref_sign = np.array([r[0] for r in refs], dtype=int)
+        self._ref_xy = np.array([r[1:] for r in refs], dtype=float).reshape(-1, 2)
         self._target: int | None = None
         self._stopped = False
         self._entered = False
@@ -127,21 +137,31 @@ class RunningStopTest(Criterion):
         dot = math.cos(yaw) * math.cos(q.heading) + math.sin(yaw) * math.sin(q.heading)
         if dot <= self._lane_dot_min:
             return None
-        for i in range(len(self._signs)):
+        px, py = self._reference_point(tick, q)
+        d2 = (self._ref_xy[:, 0] - px) ** 2 + (self._ref_xy[:, 1] - py) ** 2
+        near = self._ref_sign[d2 <= self._c.stop_proximity_m**2]
+        for i in dict.fromkeys(near.tolist()):  # unique, in sign order
             if self._affected(tick, q, i):
                 return i
         return None
+
+    def _reference_point(self, tick: Tick, q: LaneQuery) -> tuple[float, float]:
+        """The ego point of the proximity test: LB1 the ego, LB2 its lane position."""
+        if self._code is CodeVersion.LB1:
+            return tick.x, tick.y
+        x, y = self._map.lane(q.lane_index).position(q.s, 0.0)[:2]
+        return float(x), float(y)
 
     def _affected(self, tick: Tick, q: LaneQuery | None, i: int) -> bool:
         if q is None:
             return False
         proximity = self._c.stop_proximity_m
+        px, py = self._reference_point(tick, q)
         if self._code is CodeVersion.LB1:
             sx, sy = self._signs[i].position[:2]
-            if math.hypot(sx - tick.x, sy - tick.y) > proximity:
+            if math.hypot(sx - px, sy - py) > proximity:
                 return False
             return any(self._ahead_overlaps(q, a) for a in self._areas[i])
-        px, py = (float(v) for v in self._map.lane(q.lane_index).position(q.s, 0.0)[:2])
         return any(
             math.hypot(a.cx - px, a.cy - py) <= proximity and self._ahead_overlaps(q, a)
             for a in self._areas[i]
