@@ -119,3 +119,12 @@ def test_per_tick_map_queries_are_bounded(kit):
     crit = RouteCriteria("lb2", kit.make_route(300.0), town)
     _drive(kit, crit, [0.5 * k for k in range(500)])
     assert town.calls <= 500
+
+
+def test_profiles_map_to_their_criteria_code():
+    from harness.criteria.base import CodeVersion
+    from harness.criteria.suite import code_version
+    from metrics.profiles import get_profile
+
+    assert [code_version(get_profile(p).criteria) for p in ("lb1", "longest6", "lb2", "lb21")] \
+        == [CodeVersion.LB1, CodeVersion.LB1, CodeVersion.LB2, CodeVersion.LB2]
