@@ -33,6 +33,7 @@ CARLA's angular velocity is in deg/s while the bounds are labelled rad/s
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -334,7 +335,7 @@ def compact_extras(
     route are megabytes, and ``results.json`` is rewritten after every route. NaN
     values become None (strict JSON). Other keys are kept.
     """
-    out = {k: v for k, v in extras.items() if k not in ("ego_samples", "prediction")}
+    out = {k: v for k, v in extras.items() if k not in RAW_KEYS}
     values = extras_values(extras, cfg)
     summary: dict[str, float | None] = {
         k: (None if math.isnan(v) else v) for k, v in values.items()
@@ -344,6 +345,17 @@ def compact_extras(
         summary["n_incomplete"] = float(pred.get("n_incomplete", 0))
     out["summary"] = summary
     return out
+
+
+RAW_KEYS = ("ego_samples", "prediction")
+"""The raw (per-tick / per-prediction) extras keys that :func:`compact_extras` summarises."""
+
+
+def compact_result(result: RouteResult, cfg: ComfortConfig = BENCH2DRIVE_COMFORT) -> RouteResult:
+    """``result`` with :func:`compact_extras` applied (itself if it holds no raw lists)."""
+    if not any(k in result.extras for k in RAW_KEYS):
+        return result
+    return dataclasses.replace(result, extras=compact_extras(result.extras, cfg))
 
 
 def _nanmean(values: list[float]) -> float:

@@ -3,7 +3,11 @@
 
 The runner calls :func:`write_run` after every route; each file is replaced atomically,
 ``results.json`` first (it is the source of truth that :func:`read_run` resumes from;
-the others are derived from it). ``run.json`` is the small metadata file
+the others are derived from it). Raw per-tick extras (``ego_samples``, ``prediction``
+lists) are replaced by their summary (:func:`metrics.extras.compact_extras`) before
+writing: every metric value is unchanged, and ``results.json`` stays small enough to
+rewrite after every route (docs/metrics.md, "Run directory", gives the measured cost).
+``run.json`` is the small metadata file
 (:class:`RunMeta` fields) that ``ib-report`` groups runs by.
 """
 
@@ -16,6 +20,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from metrics.aggregate import ALL_KEYS, global_scores, repetition_stats
+from metrics.extras import compact_result
 from metrics.io.atomic import atomic_write_text
 from metrics.io.csv import summary_row, write_routes_csv, write_summary_csv
 from metrics.io.leaderboard_json import (
@@ -51,7 +56,7 @@ def write_run(
 
     Args:
         out_dir: the run directory (created if missing).
-        results: the route records written so far, in run order.
+        results: the route records written so far, in run order (raw or compact extras).
         agent, suite, profile: what was evaluated, and under which scoring profile.
         repetitions: repetitions per route.
         total_routes: route records the run will have (routes x repetitions).
@@ -62,6 +67,7 @@ def write_run(
         ValueError: ``repetitions`` or ``total_routes`` is not positive.
     """
     prof = get_profile(profile)
+    results = [compact_result(r) for r in results]
     if repetitions < 1 or total_routes < 1:
         raise ValueError(f"repetitions={repetitions}, total_routes={total_routes}: need >= 1")
     out = Path(out_dir)
