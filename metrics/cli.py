@@ -16,7 +16,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from metrics.aggregate import PerKmFormula
+from metrics.aggregate import LEGACY, PerKmFormula
 from metrics.io.leaderboard_json import LeaderboardFormatError
 from metrics.profiles import PROFILE_NAMES, UnknownProfileError, get_profile
 from metrics.report import format_rescore, merge_runs, rescore, write_leaderboard
@@ -51,7 +51,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--per-km",
         default=PerKmFormula.RESULT_PARSER.value,
-        help="per-km formula: " + ", ".join(f.value for f in PerKmFormula),
+        help="per-km formula: "
+        + ", ".join(f.value for f in PerKmFormula)
+        + f" ('legacy' = {LEGACY.value}, the TransFuser-family local leaderboards)",
     )
     p.add_argument(
         "--messages-only",
@@ -73,9 +75,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.profile is not None:
             get_profile(args.profile)
         try:
-            formula = PerKmFormula(args.per_km)
+            formula = LEGACY if args.per_km == "legacy" else PerKmFormula(args.per_km)
         except ValueError:
-            choices = ", ".join(f.value for f in PerKmFormula)
+            choices = ", ".join([f.value for f in PerKmFormula] + ["legacy"])
             return _fail(f"unknown --per-km formula {args.per_km!r}; choose one of: {choices}")
         if args.rescore:
             if args.run_dirs:

@@ -66,8 +66,10 @@ def test_rescore_under_another_profile_changes_is(run_dir):
 
 
 def test_legacy_per_km_option(run_dir):
-    proc = _cli("--rescore", run_dir / "results.json", "--per-km", "lb1-pre2020")
+    proc = _cli("--rescore", run_dir / "results.json", "--per-km", "legacy")
     assert proc.returncode == 0 and "per-km formula lb1-pre2020" in proc.stdout
+    # lb1_case: 2 collisions / max(RC[%] 100 * 1000 m / 1000, 0.001) = 0.02 per "km"
+    assert _numbers(proc.stdout)["collisions_vehicle per km"][0] == "0.020"
 
 
 def test_leaderboard_merge(run_dir, tmp_path):
