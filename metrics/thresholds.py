@@ -37,15 +37,16 @@ class CollisionThresholds:
         radius_m: a collision this close to a remembered location is ignored, m
             (LB1 ``MIN_AREA_OF_COLLISION = 3``; LB2 ``COLLISION_RADIUS = 5``).
         forget_radius_m: LB1 drops a remembered location once the ego is farther than
-            this, m (``MAX_AREA_OF_COLLISION = 5``); LB2 keeps only the last location,
-            so this is ``inf`` there.
+            this, m (LB1 ``MAX_AREA_OF_COLLISION = 5``; LB2 clears its single last
+            location in ``update()`` once the ego is farther than ``COLLISION_RADIUS = 5``).
         same_id_window_s: the same other actor is ignored within this game time after
             the last counted collision, s (``MAX_ID_TIME = 5``).
         min_ego_speed_mps: collisions while the ego is slower are ignored, m/s
             (LB2 ``EPSILON = 0.1``; 0 in LB1).
         distance_3d: LB2 measures the radius with 3-D ``.length()``; LB1 in 2-D.
         remember_all_locations: LB1 keeps a list of locations; LB2 only the last one.
-        static_sets_last_id: LB1: static objects (id 0) never set ``last_id``.
+        static_sets_last_id: whether static objects (id 0) set ``last_id``; False in
+            both LB1 and LB2 (``if event.other_actor.id != 0`` guards it in both).
         register_before_classify: LB2 registers location/id/time before classifying,
             so an unknown type still suppresses later events.
     """
@@ -199,12 +200,12 @@ LB2_CRITERIA = CriteriaThresholds(
     collision=CollisionThresholds(
         rule=CollisionDedupRule.LB2,
         radius_m=5.0,
-        forget_radius_m=float("inf"),
+        forget_radius_m=5.0,
         same_id_window_s=5.0,
         min_ego_speed_mps=0.1,
         distance_3d=True,
         remember_all_locations=False,
-        static_sets_last_id=True,
+        static_sets_last_id=False,
         register_before_classify=True,
     ),
     offlane_allowed_out_m=0.5,

@@ -97,3 +97,21 @@ def test_pedestrian_collision_kind(kit):
     assert [(e.kind, e.other_class, e.other_id) for e in events] == [
         (EventKind.COLLISION_PEDESTRIAN, ActorKind.PEDESTRIAN, 42)
     ]
+
+
+def test_lb2_forgets_the_last_spot_once_the_ego_is_5_m_away(kit):
+    # LB2 CollisionTest.update() clears _collision_location beyond COLLISION_RADIUS = 5:
+    # hit 1 at x=0, drive to x=6 (spot forgotten), come back to x=4 and hit 2 there.
+    script = [(0.0, 0.0, [_hit(1)]), (0.5, 6.0, []), (1.0, 4.0, [_hit(2)])]
+    assert len(_run(kit, LB2, script)) == 2
+    # without leaving the radius, the second hit is suppressed
+    assert len(_run(kit, LB2, [(0.0, 0.0, [_hit(1)]), (1.0, 4.0, [_hit(2)])])) == 1
+
+
+def test_map_geometry_never_sets_the_last_id_in_either_profile(kit):
+    # ``if event.other_actor.id != 0`` guards _collision_id in LB1 and LB2: after a wall hit,
+    # a far-away hit of the same wall 1 s later counts again.
+    wall = [_hit(WALL, ActorKind.LAYOUT)]
+    script = [(0.0, 0.0, wall), (1.0, 20.0, wall)]
+    for thresholds in (LB1, LB2):
+        assert len(_run(kit, thresholds, script)) == 2
