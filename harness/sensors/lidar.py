@@ -1,0 +1,211 @@
+"""Pseudo-LiDAR: an exact, vectorised ray caster over the scene primitives.
+
+Scan: ``channels`` lasers at elevations evenly spread from ``upper_fov`` down
+to ``lower_fov``, ``columns`` azimuths over 360 deg (one full sweep per
+``1 / rotation_frequency`` s; between sweeps the rig repeats the last one, so
+at 20 Hz ticks a 10 Hz LiDAR gives a new full sweep every second tick, not
+CARLA's half sweep per tick). The sensor must be level (roll = pitch = 0).
+
+Per sweep, with no Python loop over rays:
+
+1. every box and wall is reduced to the azimuth interval it covers, and
+   expanded to (column, primitive) pairs;
+2. per pair, the 2-D ray is cut with the box (slab method) or the wall
+   segment, giving the horizontal entry/exit distances ``[r_in, r_out]``;
+3. per pair and channel, the 3-D ray ``z = h + r tan(e)`` is cut with the
+   primitive's height range ``[z0, z1]`` (this hits box tops exactly);
+4. the nearest of all pairs (``np.minimum.reduceat`` per column) and the
+   ground plane (``r = h / tan(-e)``) wins: occlusion is exact;
+5. intensity = reflectivity * exp(-attenuation * distance); the weather
+   adds range noise and drops points (seeded).
+
+Output (N, 4) float32 x, y, z, intensity in the sensor frame (x forward,
+y right, z up), ordered by column then channel (top laser first).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from harness.sensors.ground import MATERIAL_REFLECTIVITY, MATERIAL_SEMANTIC
+from harness.sensors.scene import Scene
+from harness.sensors.specs import SensorSpec
+from harness.sensors.weather import Look
+
+
+@dataclass(frozen=True)
+class LidarSweep:
+    """One sweep: ``points`` (N, 4) float32 x, y, z (m, sensor frame), intensity
+    in [0, 1]; ``labels`` (N,) uint8 semantic class of the surface each point hit."""
+
+    points: np.ndarray
+    labels: np.ndarray
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+class LidarModel:
+    """A declared LiDAR with its fixed ray geometry."""
+
+    def __init__(self, spec: SensorSpec) -> None:
+        if spec.lidar is None:
+            raise ValueError(f"sensor '{spec.id}' is not a LiDAR")
+        p = spec.lidar
+        self.spec, self.params = spec, p
+        self.elev = np.radians(np.linspace(p.upper_fov, p.lower_fov, p.channels))
+        te = np.tan(self.elev)
+        self.tan_e = np.where(np.abs(te) < 1e-12, 1e-12, te)
+        self.cos_e = np.cos(self.elev)
+        self.n_cols = p.columns
+        self.step = 2 * np.pi / self.n_cols
+        self.az = np.arange(self.n_cols) * self.step
+        self.h = spec.z
+        with np.errstate(divide="ignore"):
+            rg = np.where(self.tan_e < 0, self.h / -self.tan_e, np.inf) if self.h > 0 else \
+                np.full(p.channels, np.inf)
+        rg[rg / self.cos_e > p.range] = np.inf
+        self.ground_r = rg  # (C,) horizontal range of the ground return
+
+    def _pose(self, scene: Scene) -> tuple[float, float, float]:
+        e = scene.ego
+        c, s = math.cos(e.yaw), math.sin(e.yaw)
+        sx = e.x + c * self.spec.x + s * self.spec.y
+        sy = e.y + s * self.spec.x - c * self.spec.y
+        return sx, sy, e.yaw - math.radians(self.spec.yaw)
+
+    def _pairs(self, ang_lo: np.ndarray, ang_hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Expand azimuth intervals [lo, hi] (rad, hi - lo < 2 pi) to (column, primitive) pairs."""
+        k0 = np.ceil(ang_lo / self.step).astype(np.int64)
+        k1 = np.floor(ang_hi / self.step).astype(np.int64)
+        cnt = np.clip(k1 - k0 + 1, 0, self.n_cols)
+        prim = np.repeat(np.arange(len(cnt)), cnt)
+        start = np.repeat(np.cumsum(cnt) - cnt, cnt)
+        col = (np.repeat(k0, cnt) + np.arange(int(cnt.sum())) - start) % self.n_cols
+        return col, prim
+
+    def _box_hits(self, scene: Scene, sx: float, sy: float, psi: float) -> tuple:
+        b = scene.boxes
+        dx, dy = b.cx - sx, b.cy - sy
+        cf, sf = math.cos(psi), math.sin(psi)
+        bx = dx * cf + dy * sf  # sensor frame, y right
+        by = dx * sf - dy * cf
+        beta = -(b.yaw - psi)
+        hl, hw = b.length / 2, b.width / 2
+        near = np.hypot(bx, by) - np.hypot(hl, hw) < self.params.range
+        cb, sb = np.cos(beta), np.sin(beta)
+        # corners in the sensor frame -> azimuth interval
+        sgn = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], float)
+        lx, ly = sgn[:, 0] * hl[:, None], sgn[:, 1] * hw[:, None]  # (B, 4) box-frame corners
+        cx_ = bx[:, None] + cb[:, None] * lx - sb[:, None] * ly
+        cy_ = by[:, None] + sb[:, None] * lx + cb[:, None] * ly
+        th = np.arctan2(by, bx)
+        dlt = _wrap(np.arctan2(cy_, cx_) - th[:, None])
+        ox = -(cb * bx + sb * by)  # sensor origin in the box frame
+        oy = -(-sb * bx + cb * by)
+        inside = (np.abs(ox) <= hl) & (np.abs(oy) <= hw)
+        lo = np.where(inside, 0.0, th + dlt.min(1))
+        hi = np.where(inside, 2 * np.pi - 1e-9, th + dlt.max(1))
+        sel = np.flatnonzero(near)
+        col, pi = self._pairs(lo[sel], hi[sel])
+        j = sel[pi]
+        a = self.az[col] - beta[j]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dbx, dby = np.cos(a), np.sin(a)
+            t1, t2 = (-hl[j] - ox[j]) / dbx, (hl[j] - ox[j]) / dbx
+            t3, t4 = (-hw[j] - oy[j]) / dby, (hw[j] - oy[j]) / dby
+            r_in = np.fmax(np.fmin(t1, t2), np.fmin(t3, t4))
+            r_out = np.fmin(np.fmax(t1, t2), np.fmax(t3, t4))
+        ok = r_out >= np.maximum(r_in, 0.0)
+        return (col[ok], np.maximum(r_in[ok], 0.0), r_out[ok], b.z0[j[ok]], b.z1[j[ok]],
+                b.sem[j[ok]], b.reflect[j[ok]])
+
+    def _wall_hits(self, scene: Scene, sx: float, sy: float, psi: float) -> tuple:
+        w = scene.walls
+        cf, sf = math.cos(psi), math.sin(psi)
+        px0, py0 = (w.x0 - sx) * cf + (w.y0 - sy) * sf, (w.x0 - sx) * sf - (w.y0 - sy) * cf
+        px1, py1 = (w.x1 - sx) * cf + (w.y1 - sy) * sf, (w.x1 - sx) * sf - (w.y1 - sy) * cf
+        a0, a1 = np.arctan2(py0, px0), np.arctan2(py1, px1)
+        dlt = _wrap(a1 - a0)
+        lo, hi = np.minimum(a0, a0 + dlt), np.maximum(a0, a0 + dlt)
+        ex, ey = px1 - px0, py1 - py0
+        # distance of the segment's line to the sensor bounds what it can hide
+        seg_len = np.maximum(np.hypot(ex, ey), 1e-9)
+        tproj = np.clip(-(px0 * ex + py0 * ey) / seg_len**2, 0, 1)
+        dist = np.hypot(px0 + tproj * ex, py0 + tproj * ey)
+        sel = np.flatnonzero((dist < self.params.range) & (dist > 1e-6))
+        col, pi = self._pairs(lo[sel], hi[sel])
+        j = sel[pi]
+        dx, dy = np.cos(self.az[col]), np.sin(self.az[col])
+        det = ex[j] * dy - dx * ey[j]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (ex[j] * py0[j] - ey[j] * px0[j]) / det
+            s = (dx * py0[j] - dy * px0[j]) / det
+        ok = (t > 0) & (s >= 0) & (s <= 1) & np.isfinite(t)
+        return (col[ok], t[ok], t[ok], w.z0[j[ok]], w.z1[j[ok]], w.sem[j[ok]], w.reflect[j[ok]])
+
+    def sweep(self, scene: Scene, look: Look | None = None,
+              rng: np.random.Generator | None = None) -> LidarSweep:
+        """Cast one full sweep in the scene."""
+        sx, sy, psi = self._pose(scene)
+        hits = [self._box_hits(scene, sx, sy, psi), self._wall_hits(scene, sx, sy, psi)]
+        col, r_in, r_out, z0, z1, sem, refl = (np.concatenate(x) for x in zip(*hits))
+        nc = len(self.elev)
+        best = np.broadcast_to(self.ground_r, (self.n_cols, nc)).copy()  # (K, C)
+        label = np.zeros((self.n_cols, nc), np.uint8)
+        reflect = np.zeros((self.n_cols, nc), np.float32)
+        is_obj = np.zeros((self.n_cols, nc), bool)
+        if len(col):
+            order = np.argsort(col, kind="stable")
+            col, r_in, r_out, z0, z1 = col[order], r_in[order], r_out[order], z0[order], z1[order]
+            sem, refl = sem[order], refl[order]
+            inv_te = 1.0 / self.tan_e[None, :]
+            za, zb = (z0 - self.h)[:, None] * inv_te, (z1 - self.h)[:, None] * inv_te
+            ra = np.maximum(np.maximum(r_in[:, None], np.minimum(za, zb)), 0.0)
+            rb = np.minimum(r_out[:, None], np.maximum(za, zb))
+            r = np.where(ra <= rb, ra, np.inf)  # (P, C)
+            starts = np.flatnonzero(np.r_[True, col[1:] != col[:-1]])
+            ucol = col[starts]
+            rmin = np.minimum.reduceat(r, starts, axis=0)  # (U, C)
+            wins = rmin < best[ucol]
+            best[ucol] = np.where(wins, rmin, best[ucol])
+            group = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(col)]))
+            pw, cw = np.nonzero((r == rmin[group]) & wins[group])
+            label[col[pw], cw] = sem[pw]
+            reflect[col[pw], cw] = refl[pw]
+            is_obj[col[pw], cw] = True
+        dist = best / self.cos_e[None, :]
+        valid = dist <= self.params.range
+        kk, cc = np.nonzero(valid & ~is_obj)  # ground returns
+        if len(kk):
+            rr = best[kk, cc]
+            a = psi - self.az[kk]  # world azimuth of the ray (sensor y is to the right)
+            mat = scene.ground.lookup(sx + rr * np.cos(a), sy + rr * np.sin(a))
+            label[kk, cc] = MATERIAL_SEMANTIC[mat]
+            reflect[kk, cc] = MATERIAL_REFLECTIVITY[mat]
+        return self._emit(dist, valid, label, reflect, look, rng)
+
+    def _emit(self, dist: np.ndarray, valid: np.ndarray, label: np.ndarray, reflect: np.ndarray,
+              look: Look | None, rng: np.random.Generator | None) -> LidarSweep:
+        kk, cc = np.nonzero(valid)
+        d = dist[kk, cc]
+        p = self.params
+        drop = p.dropoff_general_rate + (look.lidar_dropout if look else 0.0)
+        sigma = p.noise_stddev + (look.lidar_noise_m if look else 0.0)
+        if (drop > 0 or sigma > 0) and rng is None:
+            rng = np.random.default_rng(0)
+        if sigma > 0:
+            d = np.maximum(d + rng.normal(0.0, sigma, d.shape), 0.0)
+        keep = rng.random(d.shape) >= drop if drop > 0 else np.ones(d.shape, bool)
+        kk, cc, d = kk[keep], cc[keep], d[keep]
+        ce, se = self.cos_e[cc], np.sin(self.elev[cc])
+        pts = np.empty((len(d), 4), np.float32)
+        pts[:, 0] = d * ce * np.cos(self.az[kk])
+        pts[:, 1] = d * ce * np.sin(self.az[kk])
+        pts[:, 2] = d * se
+        pts[:, 3] = reflect[kk, cc] * np.exp(-p.atmosphere_attenuation_rate * d)
+        return LidarSweep(pts, label[kk, cc])

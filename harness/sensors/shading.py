@@ -1,0 +1,162 @@
+"""The RGB picture of a camera render: albedo, light, weather (BGR uint8).
+
+Pipeline per pixel: albedo (ground material with a world-anchored grain and
+wet darkening, or the face colour with sun/sky shading and the vehicle and
+pedestrian patterns: windows, bumpers, clothes) -> times the light of the
+look (brightness x tint, plus the ego's headlights at night) -> emissive
+pixels (lit lamps, vehicle lights at night) keep their colour -> wet roads
+reflect the sky -> haze with the metric depth -> sky gradient -> contrast and
+saturation -> seeded rain streaks. All deterministic given the look and rng.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from harness.sensors.camera import CameraModel, FaceKind, Raster
+from harness.sensors.ground import MATERIAL_BGR, MATERIAL_WETS
+from harness.sensors.weather import Look, add_rain, apply_haze, grade
+from harness.world.state import EgoState
+
+GLASS_BGR = np.array((0.20, 0.17, 0.15), np.float32)
+TYRE_BGR = np.array((0.06, 0.06, 0.06), np.float32)
+SKIN_BGR = np.array((0.45, 0.58, 0.75), np.float32)
+TROUSERS_BGR = np.array((0.28, 0.18, 0.12), np.float32)
+HEADLIGHT_BGR = np.array((0.80, 0.95, 1.00), np.float32)
+TAILLIGHT_BGR = np.array((0.10, 0.05, 0.95), np.float32)
+
+
+def _sky(cam: CameraModel, look: Look) -> np.ndarray:
+    """(N, 3) sky colour of every pixel (cached per camera and look)."""
+    cache = cam.__dict__.setdefault("_sky_cache", {})
+    sky = cache.get(look)
+    if sky is None:
+        r = cam.rays_ego
+        elev = r[:, 2] / np.linalg.norm(r, axis=1)
+        t = np.clip(elev / 0.6, 0.0, 1.0)[:, None] ** 0.7
+        sky = (1 - t) * np.asarray(look.sky_horizon) + t * np.asarray(look.sky_top)
+        sky = sky.astype(np.float32)
+        cache.clear()
+        cache[look] = sky
+    return sky
+
+
+def _fresnel(cam: CameraModel) -> np.ndarray:
+    fr = cam.__dict__.get("_fresnel")
+    if fr is None:
+        r = cam.rays_ego[cam.ground_idx]
+        cosv = -r[:, 2] / np.linalg.norm(r, axis=1)
+        fr = (0.04 + 0.96 * (1.0 - cosv) ** 5).astype(np.float32)
+        cam.__dict__["_fresnel"] = fr
+    return fr
+
+
+def _face_shade(r: Raster, look: Look) -> np.ndarray:
+    n = r.faces.normal_w
+    sun = np.asarray(look.sun_dir)
+    lam = np.clip(n @ sun, 0.0, None)
+    return (0.62 + 0.22 * n[:, 2] + 0.45 * look.direct * lam).astype(np.float32)
+
+
+def _patterns(cam: CameraModel, r: Raster, hit: np.ndarray, fi: np.ndarray, depth: np.ndarray,
+              col: np.ndarray, emis: np.ndarray, look: Look, ego: EgoState) -> None:
+    """Windows, bumpers, clothes; vehicle lights at night (in place on ``col``/``emis``)."""
+    fc = r.faces
+    kind = fc.kind[fi]
+    sel = kind != FaceKind.PLAIN
+    if not sel.any():
+        return
+    pix = np.flatnonzero(hit)[sel]
+    f = fi[sel]
+    k = kind[sel]
+    p = cam.pos_ego + depth[pix, None] * cam.rays_ego[pix]  # ego frame (x fwd, y right)
+    zr = (p[:, 2] - fc.z0[f]) / np.maximum(fc.z1[f] - fc.z0[f], 1e-6)
+    c, s = np.cos(ego.yaw), np.sin(ego.yaw)
+    wx = ego.x + c * p[:, 0] + s * p[:, 1]
+    wy = ego.y + s * p[:, 0] - c * p[:, 1]
+    t = (wx - fc.centre[f, 0]) * fc.axis[f, 0] + (wy - fc.centre[f, 1]) * fc.axis[f, 1]
+    t /= fc.half[f]
+    at = np.abs(t)
+    veh = k != FaceKind.PEDESTRIAN
+    glass = veh & (zr > 0.62) & (zr < 0.92) & (at < np.where(k == FaceKind.VEHICLE_SIDE, 0.8, 0.86))
+    col[pix[glass]] = GLASS_BGR
+    col[pix[veh & (zr < 0.2)]] *= 0.35
+    wheel = (k == FaceKind.VEHICLE_SIDE) & (zr < 0.33) & (at > 0.5) & (at < 0.78)
+    col[pix[wheel]] = TYRE_BGR
+    ped = ~veh
+    col[pix[ped & (zr < 0.47)]] = TROUSERS_BGR
+    col[pix[ped & (zr > 0.86)]] = SKIN_BGR
+    if look.night:
+        lamp = (zr > 0.36) & (zr < 0.52) & (at > 0.55) & (at < 0.92)
+        front = lamp & (k == FaceKind.VEHICLE_FRONT)
+        back = lamp & (k == FaceKind.VEHICLE_BACK)
+        col[pix[front]] = HEADLIGHT_BGR
+        col[pix[back]] = TAILLIGHT_BGR
+        emis[pix[front | back]] = True
+
+
+def _headlights(cam: CameraModel, depth: np.ndarray, lit: np.ndarray) -> np.ndarray:
+    """(N,) extra light of the ego's low beams at each pixel's 3-D point."""
+    p = cam.pos_ego + depth[:, None] * cam.rays_ego
+    fwd = p[:, 0] - 2.3
+    cone = np.exp(-((p[:, 1] / (0.45 * np.maximum(fwd, 0) + 0.6)) ** 2))
+    g = np.where((fwd > 0) & (p[:, 2] < 2.5) & lit, cone / (1.0 + (fwd / 16.0) ** 2), 0.0)
+    return (1.3 * g).astype(np.float32)
+
+
+def render_rgb(cam: CameraModel, r: Raster, look: Look, ego: EgoState,
+               rng: np.random.Generator) -> np.ndarray:
+    """(H, W, 3) uint8 BGR image of a raster under a look."""
+    h, w = cam.height, cam.width
+    n = h * w
+    nm = len(MATERIAL_BGR)
+    fc = r.faces
+    light = np.asarray(look.light, np.float32)
+    # one palette: ground materials (wet-darkened), faces (shaded), sky slot; lit by the look
+    ground_lut = MATERIAL_BGR * np.where(MATERIAL_WETS, 1.0 - 0.45 * look.wet, 1.0)[:, None]
+    face_lut = fc.bgr * _face_shade(r, look)[:, None]
+    albedo_lut = np.concatenate([ground_lut, face_lut, np.zeros((1, 3), np.float32)])
+    idx = np.full(n, nm + len(fc.count), np.int32)
+    g, hit = r.ground, r.face >= 0
+    idx[g] = r.material[g]
+    idx[hit] = nm + r.face[hit]
+    col = albedo_lut[idx]
+    gi = cam.ground_idx
+    gsel = g[gi]
+    if r.cell is not None:
+        cell = r.cell[gsel]
+        grain = 0.93 + (0.14 / 255.0) * (((cell * 2654435761) >> 13) & 255).astype(np.float32)
+        col[gi[gsel]] *= grain[:, None]
+    with np.errstate(divide="ignore"):
+        depth = np.where(r.inv_depth > 0, 1.0 / np.maximum(r.inv_depth, 1e-12), 0.0)
+    depth = depth.astype(np.float32)
+    emis = np.zeros(n, bool)
+    fi = r.face[hit]
+    _patterns(cam, r, hit, fi, depth, col, emis, look, ego)
+    emis[np.flatnonzero(hit)[fc.emissive[fi]]] = True
+    solid = g | hit
+    if look.night:
+        extra = _headlights(cam, depth, solid)
+        out = col * light + (extra[:, None] * HEADLIGHT_BGR) * col
+    else:
+        out = col * light
+    if emis.any():
+        out[emis] = col[emis]
+    if look.wet > 0:
+        wets = MATERIAL_WETS[r.material[gi[gsel]]]
+        refl = (0.6 * look.wet) * _fresnel(cam)[gsel][wets, None]
+        ix = gi[gsel][wets]
+        out[ix] = out[ix] * (1 - refl) + refl * np.asarray(look.sky_horizon, np.float32)
+    apply_haze(out, depth, look)
+    sky = ~solid
+    out[sky] = _sky(cam, look)[sky]
+    img = out.reshape(h, w, 3)
+    if look.night and emis.any():
+        glow = np.zeros((h, w, 3), np.float32)
+        glow.reshape(n, 3)[emis] = col[emis]
+        k = max(3, (w // 64) | 1)
+        img += 0.8 * cv2.GaussianBlur(glow, (k, k), 0)
+    out8 = grade(img, look)
+    add_rain(out8, look, rng)
+    return out8
