@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -159,6 +159,7 @@ class Plan:
         reason: the binding constraint.
         s: the ego's progress along the route, m.
         stop_distance: the binding stop constraint's ``d`` (inf if none), m.
+        actor_id: the actor behind the binding constraint, or None.
     """
 
     target_speed: float
@@ -166,6 +167,7 @@ class Plan:
     reason: Reason
     s: float
     stop_distance: float = math.inf
+    actor_id: int | None = None
 
 
 @dataclass
@@ -173,26 +175,32 @@ class _Constraints:
     speed: float = math.inf
     reason: Reason = Reason.CRUISE
     distance: float = math.inf
-    items: list[tuple[float, float, Reason]] = field(default_factory=list)
+    actor: int | None = None
 
     def add_speed(self, v: float, reason: Reason) -> None:
         if v < self.speed:
-            self.speed, self.reason, self.distance = v, reason, math.inf
+            self.speed, self.reason, self.distance, self.actor = v, reason, math.inf, None
 
-    def add_stop(self, d: float, v_p: float, decel: float, reason: Reason) -> None:
+    def add_stop(self, d: float, v_p: float, decel: float, reason: Reason,
+                 actor: int | None = None) -> None:
         v = math.sqrt(max(v_p, 0.0) ** 2 + 2.0 * decel * max(d, 0.0))
-        self.items.append((d, v_p, reason))
         if v < self.speed:
-            self.speed, self.reason, self.distance = v, reason, d
+            self.speed, self.reason, self.distance, self.actor = v, reason, d, actor
 
 
 class Planner:
-    """Stateful per-route planner; call :meth:`reset` with the route first."""
+    """Stateful per-route planner; call :meth:`reset` with the route first.
+
+    Attributes:
+        conflict: the first predicted overlap of the last tick, ``(actor id, time
+            ahead s, ego distance m)``, binding or not; None if none (or no forecast).
+    """
 
     def __init__(self, config: PlannerConfig = EXPERT) -> None:
         self.config = config
         self.geometry: RouteGeometry | None = None
         self.tracker: RouteTracker | None = None
+        self.conflict: tuple[int, float, float] | None = None
 
     def reset(self, route) -> None:
         """Start a route (a DenseRoute-like object)."""
@@ -226,6 +234,7 @@ class Planner:
         if self.offset is not None:
             cons.add_speed(c.detour_speed, cons.reason)
         in_creep = scene.t < self._creep_until
+        self.conflict = None
         if c.use_forecast and not in_creep:
             before = cons.speed
             v_plan = v_free if math.isfinite(static_stop) else min(v_free, cons.speed)
@@ -236,7 +245,8 @@ class Planner:
         remaining = g.length - s_ego
         cons.add_stop(remaining + 1.0, 0.0, c.comfort_decel, Reason.ROUTE_END)
         aim = self._aim(s_ego, ego.speed)
-        return Plan(float(max(cons.speed, 0.0)), aim, cons.reason, s_ego, cons.distance)
+        return Plan(float(max(cons.speed, 0.0)), aim, cons.reason, s_ego, cons.distance,
+                    cons.actor)
 
     # ------------------------------------------------------------ pieces
     def _free_speed(self, scene: Scene, s_ego: float, cons: _Constraints) -> float:
@@ -302,14 +312,15 @@ class Planner:
             k = int(np.argmax(hit[i]))
             free = float(ds[k] - step)  # bumper distance to the actor's box
             if actors.cls[i] == ActorClass.PEDESTRIAN:
-                cons.add_stop(free - c.pedestrian_gap, 0.0, c.comfort_decel, Reason.PEDESTRIAN)
+                cons.add_stop(free - c.pedestrian_gap, 0.0, c.comfort_decel, Reason.PEDESTRIAN,
+                              int(actors.id[i]))
                 continue
             along = math.cos(actors.yaw[i] - float(pyaw[k]))
             v_p = max(0.0, actors.speed[i] * along)
             gap = c.follow_gap + c.follow_headway * min(v, v_p + 2.0)
             if actors.cls[i] == ActorClass.PARKED or actors.still_for[i] > 1.0:
                 gap = c.static_gap
-            cons.add_stop(free - gap, v_p, c.comfort_decel, Reason.OBSTACLE)
+            cons.add_stop(free - gap, v_p, c.comfort_decel, Reason.OBSTACLE, int(actors.id[i]))
 
     def _forecast(self, scene: Scene, s_ego: float, actors, v_plan: float,
                   static_stop: float, cons: _Constraints) -> None:
@@ -350,8 +361,10 @@ class Planner:
         if not hit.any():
             return
         k = int(np.argmax(hit.any(axis=0)))  # first conflicting step
+        who = int(a.id[int(np.argmax(hit[:, k]))])
+        self.conflict = (who, float(k + 1) * c.forecast_dt, float(s_roll[k]))
         cons.add_stop(float(s_roll[k]) - c.conflict_margin, 0.0, c.comfort_decel,
-                      Reason.FORECAST)
+                      Reason.FORECAST, who)
 
     def _update_creep(self, scene: Scene, forecast_binding: bool) -> None:
         c = self.config
