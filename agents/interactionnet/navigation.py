@@ -1,0 +1,90 @@
+"""The sparse GNSS target and the high-level command (LAV's ``RoutePlanner``).
+
+The agent receives the route downsampled by the leaderboard rule (a point every
+``PLAN_SAMPLE_M`` m and at every command change). Each tick, the planner pops the route
+points already reached (the farthest one within ``reach_m`` of the ego, looking no further
+than ``window_m`` along the route) and returns the next point and its command: that point
+is the paper's "sparse GNSS target", its command the behaviour branch. The collector
+labels the data with the same planner on the true pose, the agent runs it on its GNSS
+reading, so training and driving see the same targets.
+
+Numbers: LAV ``team_code_v2/planner.py``, ``curr_threshold`` 20 m and ``next_threshold``
+75 m (agents spec A2.6).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import Behavior
+
+
+@dataclass(frozen=True)
+class NavigatorConfig:
+    """Route-target settings.
+
+    Attributes:
+        reach_m: a route point within this distance counts as reached (LAV 20 m).
+        window_m: look at most this far along the route for reached points (LAV 75 m).
+    """
+
+    reach_m: float = 20.0
+    window_m: float = 75.0
+
+
+class RouteNavigator:
+    """Tracks progress along a sparse route and gives the next target and command.
+
+    Args:
+        points: (K, 2) world route points, m (K >= 1).
+        commands: (K,) CARLA ``RoadOption`` values.
+        config: thresholds.
+    """
+
+    def __init__(self, points: np.ndarray, commands: np.ndarray,
+                 config: NavigatorConfig | None = None) -> None:
+        self.points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        self.commands = np.asarray(commands, dtype=np.int64).reshape(-1)
+        if self.points.shape[0] < 1 or self.points.shape[0] != self.commands.shape[0]:
+            raise ValueError("a route needs >= 1 point and one command per point")
+        self.config = config or NavigatorConfig()
+        self.first = 0  # index of the current route[0]
+
+    def step(self, xy: np.ndarray) -> tuple[np.ndarray, int]:
+        """Update with the ego's world position; return (target (2,) world, RoadOption)."""
+        n = self.points.shape[0]
+        if n - self.first == 1:
+            return self.points[self.first].copy(), int(self.commands[self.first])
+        pos = np.asarray(xy, dtype=np.float64)[:2]
+        to_pop, farthest, travelled = 0, -math.inf, 0.0
+        for i in range(1, n - self.first):
+            if travelled > self.config.window_m:
+                break
+            j = self.first + i
+            travelled += float(np.linalg.norm(self.points[j] - self.points[j - 1]))
+            dist = float(np.linalg.norm(self.points[j] - pos))
+            if dist <= self.config.reach_m and dist > farthest:
+                farthest, to_pop = dist, i
+        self.first = min(self.first + to_pop, n - 2)
+        target = self.first + 1
+        return self.points[target].copy(), int(self.commands[target])
+
+
+def behavior(road_option: int) -> Behavior:
+    """The behaviour branch of a ``RoadOption`` value."""
+    return Behavior.from_road_option(int(road_option))
+
+
+def to_ego(target_world: np.ndarray, ego_xy: np.ndarray, ego_yaw: float) -> np.ndarray:
+    """A world point in the ego frame (x forward, y right), m; ``ego_yaw`` CCW rad."""
+    d = np.asarray(target_world, dtype=np.float64)[:2] - np.asarray(ego_xy, dtype=np.float64)[:2]
+    c, s = math.cos(ego_yaw), math.sin(ego_yaw)
+    return np.array([c * d[0] + s * d[1], s * d[0] - c * d[1]])
+
+
+def compass_to_yaw(compass: float) -> float:
+    """World yaw (rad, CCW from +x) of an IMU compass reading (rad, clockwise from north)."""
+    return (math.pi / 2.0 - compass + math.pi) % (2 * math.pi) - math.pi

@@ -1,0 +1,121 @@
+"""The Dataset over ib-collect shards: round trip, model-ready shapes, label geometry."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from agents.interactionnet.config import Behavior, BevClass, DetClass, SegClass
+from agents.interactionnet.dataset import (
+    InteractionNetDataset,
+    collate_fn,
+    resample_bev,
+    route_split,
+)
+from agents.interactionnet.model import InteractionNet
+from harness.collect.collector import recorded_sensors
+from harness.collect.manifest import new_manifest, record_route
+from harness.collect.sample import random_frame
+from harness.collect.storage import RouteWriter, rebuild_index, write_json_atomic
+from harness.sensors.semantic import SemanticClass
+from metrics.records import RouteResult, RouteStatus
+
+
+def write_collection(root, frames_per_route=(3,), horizon=20):
+    """A collection of random frames, written and indexed as ib-collect does."""
+    m = new_manifest("unit", "expert", 4.0, horizon, 20.0, recorded_sensors(), 2, 90)
+    frames = []
+    for r, n in enumerate(frames_per_route):
+        w = RouteWriter(root, str(r), frames_per_shard=2)
+        for i in range(n):
+            f = random_frame(seed=10 * r + i, route=str(r), index=i, horizon=horizon)
+            if i == n - 1:  # the route's last frame: no future
+                f = dataclasses.replace(f, ego_future_valid=np.zeros(horizon, bool))
+            w.add(f)
+            frames.append(f)
+        s = w.close()
+        res = RouteResult(str(r), 0, RouteStatus.COMPLETED, (), 100.0, 50.0, 10.0, 1.0,
+                          "town01", "Clear", "Noon",
+                          {"collect": {"frames": s.frames, "bytes": s.bytes, "shards": s.shards,
+                                       "truncated": False}})
+        record_route(m, res, seed=r)
+    write_json_atomic(root / "manifest.json", m)
+    rebuild_index(root, [str(r) for r in range(len(frames_per_route))])
+    return frames
+
+
+def test_items_round_trip_a_collected_sample(tmp_path, tiny):
+    frames = write_collection(tmp_path, (4,))
+    ds = InteractionNetDataset(tmp_path, tiny)
+    assert len(ds) == 3  # the last frame has no full future
+    it = ds[1]
+    f = frames[1]
+    h, w = tiny.image_hw
+    assert it.images.shape == (3, 3, h, w) and 0.0 <= it.images.min() and it.images.max() <= 1
+    assert it.image_seg.shape == (3, h, w)
+    assert it.command == int(Behavior.from_road_option(f.command))
+    np.testing.assert_allclose(it.target_point.numpy(), f.target_point, rtol=1e-6)
+    (x0, x1), (y0, y1) = tiny.x_range, tiny.y_range
+    assert ((it.points[:, 0] >= x0) & (it.points[:, 0] < x1)).all()
+    inside = ((f.lidar[:, 0] >= x0) & (f.lidar[:, 0] < x1) & (f.lidar[:, 1] >= y0)
+              & (f.lidar[:, 1] < y1))
+    assert it.points.shape == (inside.sum(), 4)
+    # Ego future: the first 8 of the 20 recorded 4 Hz steps.
+    np.testing.assert_allclose(it.ego_future.numpy(), f.ego_future[:8])
+    # Agents with a complete 8-step future inside the grid only (agent 0 loses its future
+    # after step 10 of 20, so it is kept for T = 8).
+    assert it.agent_future.shape[1:] == (8, 2)
+    assert it.box_classes.tolist().count(int(DetClass.PEDESTRIAN)) <= 1
+    assert it.bev_seg.shape == (3, *tiny.head_hw)
+
+
+def test_collate_feeds_the_model(tmp_path, tiny):
+    write_collection(tmp_path, (3, 3))
+    ds = InteractionNetDataset(tmp_path, tiny)
+    batch, targets = collate_fn(ds)([ds[i] for i in range(len(ds))])
+    assert batch.images.shape[0] == 4 and batch.point_batch.max() == 3
+    assert targets.agent_future.shape[:2] == targets.agent_valid.shape
+    model = InteractionNet(tiny)
+    out, losses = model(batch, targets)
+    assert torch.isfinite(losses.total) and out.jpp.ego_plan.shape == (4, 8, 2)
+
+
+def test_semantic_ids_become_erfnet_classes(tmp_path, tiny):
+    frames = write_collection(tmp_path, (2,))
+    sem = np.full_like(frames[0].semantic[0], int(SemanticClass.SKY))
+    sem[:, : sem.shape[1] // 2] = int(SemanticClass.ROAD)
+    f = dataclasses.replace(frames[0], semantic=(sem, sem, sem))
+    it = InteractionNetDataset(tmp_path, tiny)._item(f)
+    w = tiny.image_hw[1]
+    assert (it.image_seg[:, :, : w // 2 - 1] == int(SegClass.ROAD)).all()
+    assert (it.image_seg[:, :, w // 2 + 1:] == 255).all()  # sky is ignored
+
+
+def test_bev_resample_puts_a_stored_cell_at_its_head_cell(tiny):
+    bev = np.zeros((3, 320, 320), bool)
+    bev[2] = True
+    # A road square at x in [10, 12) m, y in [-4, -2) m (stored rows (70-12)/.25 = 232..240).
+    bev[0, 232:240, 144:152] = True
+    bev[2, 232:240, 144:152] = False
+    bev[1, 235, 147] = True  # one lane-line cell at x ~ 11.1, y ~ -3.1
+    out = resample_bev(bev, tiny)  # tiny: 0.5 m cells, x_max 24, y_min -16
+    rows, cols = np.nonzero(out[BevClass.ROAD])
+    assert rows.min() == (24 - 12) / 0.5 and rows.max() == (24 - 10) / 0.5 - 1
+    assert cols.min() == (-4 + 16) / 0.5 and cols.max() == (-2 + 16) / 0.5 - 1
+    assert out[BevClass.LANE_LINE].sum() == 1
+    np.testing.assert_array_equal(out[BevClass.UNAVAILABLE], 1 - out[BevClass.ROAD])
+
+
+def test_wrong_rate_or_horizon_is_refused(tmp_path, tiny):
+    write_collection(tmp_path, (2,), horizon=4)
+    with pytest.raises(ValueError, match="--horizon 8"):
+        InteractionNetDataset(tmp_path, tiny)
+
+
+def test_route_split_holds_out_whole_routes():
+    train, val = route_split([str(i) for i in range(10)], 0.2)
+    assert val == ["4", "9"] and not set(train) & set(val) and len(train) == 8
+    assert route_split(["a"], 0.5) == (["a"], [])
