@@ -16,39 +16,12 @@ from agents.interactionnet.dataset import (
     route_split,
 )
 from agents.interactionnet.model import InteractionNet
-from harness.collect.collector import recorded_sensors
-from harness.collect.manifest import new_manifest, record_route
-from harness.collect.sample import random_frame
-from harness.collect.storage import RouteWriter, rebuild_index, write_json_atomic
+from harness.collect.synthetic import write_random_collection
 from harness.sensors.semantic import SemanticClass
-from metrics.records import RouteResult, RouteStatus
-
-
-def write_collection(root, frames_per_route=(3,), horizon=20):
-    """A collection of random frames, written and indexed as ib-collect does."""
-    m = new_manifest("unit", "expert", 4.0, horizon, 20.0, recorded_sensors(), 2, 90)
-    frames = []
-    for r, n in enumerate(frames_per_route):
-        w = RouteWriter(root, str(r), frames_per_shard=2)
-        for i in range(n):
-            f = random_frame(seed=10 * r + i, route=str(r), index=i, horizon=horizon)
-            if i == n - 1:  # the route's last frame: no future
-                f = dataclasses.replace(f, ego_future_valid=np.zeros(horizon, bool))
-            w.add(f)
-            frames.append(f)
-        s = w.close()
-        res = RouteResult(str(r), 0, RouteStatus.COMPLETED, (), 100.0, 50.0, 10.0, 1.0,
-                          "town01", "Clear", "Noon",
-                          {"collect": {"frames": s.frames, "bytes": s.bytes, "shards": s.shards,
-                                       "truncated": False}})
-        record_route(m, res, seed=r)
-    write_json_atomic(root / "manifest.json", m)
-    rebuild_index(root, [str(r) for r in range(len(frames_per_route))])
-    return frames
 
 
 def test_items_round_trip_a_collected_sample(tmp_path, tiny):
-    frames = write_collection(tmp_path, (4,))
+    frames = write_random_collection(tmp_path, (4,))
     ds = InteractionNetDataset(tmp_path, tiny)
     assert len(ds) == 3  # the last frame has no full future
     it = ds[1]
@@ -73,7 +46,7 @@ def test_items_round_trip_a_collected_sample(tmp_path, tiny):
 
 
 def test_collate_feeds_the_model(tmp_path, tiny):
-    write_collection(tmp_path, (3, 3))
+    write_random_collection(tmp_path, (3, 3))
     ds = InteractionNetDataset(tmp_path, tiny)
     batch, targets = collate_fn(ds)([ds[i] for i in range(len(ds))])
     assert batch.images.shape[0] == 4 and batch.point_batch.max() == 3
@@ -84,7 +57,7 @@ def test_collate_feeds_the_model(tmp_path, tiny):
 
 
 def test_semantic_ids_become_erfnet_classes(tmp_path, tiny):
-    frames = write_collection(tmp_path, (2,))
+    frames = write_random_collection(tmp_path, (2,))
     sem = np.full_like(frames[0].semantic[0], int(SemanticClass.SKY))
     sem[:, : sem.shape[1] // 2] = int(SemanticClass.ROAD)
     f = dataclasses.replace(frames[0], semantic=(sem, sem, sem))
@@ -110,7 +83,7 @@ def test_bev_resample_puts_a_stored_cell_at_its_head_cell(tiny):
 
 
 def test_wrong_rate_or_horizon_is_refused(tmp_path, tiny):
-    write_collection(tmp_path, (2,), horizon=4)
+    write_random_collection(tmp_path, (2,), horizon=4)
     with pytest.raises(ValueError, match="--horizon 8"):
         InteractionNetDataset(tmp_path, tiny)
 

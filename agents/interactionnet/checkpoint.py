@@ -1,0 +1,120 @@
+"""InteractionNet checkpoints: tensors and plain containers only, read with
+``torch.load(weights_only=True)``.
+
+A checkpoint is a dict::
+
+    format: "interactionnet", version: 1,
+    config: the InteractionNetConfig fields (plain values),
+    model: the state_dict,
+    stage: last trained stage, epoch: epochs done in it, stages_done: [...],
+    step: optimiser steps so far, manifest: the data's manifest summary,
+    train: the training settings, history: per-epoch losses (plain floats),
+    optimizer / scheduler / rng: only in resumable checkpoints (``last.pt``).
+
+The exported model file (``export``) keeps config, model, manifest, train and history:
+what the agent needs and what says where it came from.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import pickle
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from .config import InteractionNetConfig
+
+FORMAT = "interactionnet"
+VERSION = 1
+_RESUME_ONLY = ("optimizer", "scheduler", "rng")
+
+
+class CheckpointError(ValueError):
+    """A missing, corrupt or incompatible checkpoint (one-line message)."""
+
+
+def config_to_dict(config: InteractionNetConfig) -> dict[str, Any]:
+    """The config as plain values (tuples kept)."""
+    return dataclasses.asdict(config)
+
+
+def config_from_dict(data: dict[str, Any]) -> InteractionNetConfig:
+    """Rebuild a config; unknown fields are an error, lists become tuples."""
+    names = {f.name for f in dataclasses.fields(InteractionNetConfig)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise CheckpointError(f"checkpoint config has unknown fields {unknown} (written by "
+                              "another version of the model)")
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+    try:
+        return InteractionNetConfig(**values)
+    except (TypeError, ValueError) as e:
+        raise CheckpointError(f"checkpoint config is invalid: {e}") from None
+
+
+def save(path: str | Path, payload: dict[str, Any]) -> None:
+    """Write ``payload`` (with ``format`` / ``version`` added) atomically."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.save({"format": FORMAT, "version": VERSION, **payload}, tmp)
+    os.replace(tmp, path)
+
+
+def export(payload: dict[str, Any]) -> dict[str, Any]:
+    """``payload`` without the resume-only state (optimiser, scheduler, RNG)."""
+    return {k: v for k, v in payload.items() if k not in _RESUME_ONLY}
+
+
+def load(path: str | Path) -> dict[str, Any]:
+    """Read a checkpoint with ``weights_only=True``.
+
+    Raises:
+        CheckpointError: missing file, not a torch file, truncated, or not ours.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint {path} does not exist; train one with ib-train or "
+                              "pass the path of an existing .pt file")
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except (RuntimeError, OSError, EOFError, ValueError, pickle.UnpicklingError,
+            zipfile.BadZipFile, AttributeError, KeyError) as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise CheckpointError(f"checkpoint {path} is corrupt or not a torch checkpoint "
+                              f"({first[:160]}); re-train or re-download it") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise CheckpointError(f"checkpoint {path} is not an InteractionNet checkpoint")
+    if data.get("version") != VERSION:
+        raise CheckpointError(f"checkpoint {path} has version {data.get('version')!r}, "
+                              f"this code reads {VERSION}")
+    for key in ("config", "model"):
+        if key not in data:
+            raise CheckpointError(f"checkpoint {path} lacks '{key}'")
+    return data
+
+
+def load_model(path: str | Path, model_cls: Any = None) -> tuple[Any, dict[str, Any]]:
+    """An :class:`InteractionNet` in eval mode with the checkpoint's weights, and the
+    checkpoint dict.
+
+    Raises:
+        CheckpointError: see :func:`load`; also weights that do not fit the config.
+    """
+    if model_cls is None:
+        from .model import InteractionNet as model_cls
+    data = load(path)
+    config = config_from_dict(data["config"])
+    model = model_cls(config)
+    try:
+        model.load_state_dict(data["model"])
+    except RuntimeError as e:
+        first = str(e).strip().splitlines()[0]
+        raise CheckpointError(f"checkpoint {path}: weights do not fit its config "
+                              f"({first[:160]})") from None
+    model.eval()
+    return model, data
