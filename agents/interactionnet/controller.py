@@ -1,0 +1,316 @@
+"""Collision-aware controller (paper Sec. III-D).
+
+1. Collision check: the planned ego trajectory against every predicted trajectory, time
+   aligned (step t of one against step t of the other), with oriented boxes heading along
+   each trajectory (separating-axis test). A likely collision forces a stop. As in LAV's
+   ``plan_collide``, vehicles starting more than 2 m behind the ego are skipped (a rear-end is
+   theirs to avoid) and static vehicles get a smaller safety margin.
+2. A confident stop from the traffic-light / stop-sign head forces a stop.
+3. Otherwise two windowed PIDs: lateral on the angle to a preview point, the waypoint of
+   maximum curvature (paper) within a look-ahead window, falling back to LAV's per-command
+   aim index when the plan is straight; longitudinal on LAV's desired speed (mean step length
+   x rate x speed ratio), with LAV's brake, clip and throttle rules.
+
+Frames: ego frame x forward, y right (m); ``steer > 0`` steers right (CARLA).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from harness.world.control import VehicleControl
+
+from .records import InteractionNetOutput
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """Windowed PID gains: ``kp e + ki mean(last n e) + kd (e - e_prev)`` (agents spec A5)."""
+
+    kp: float
+    ki: float
+    kd: float
+    n: int
+
+
+# Source: LAV v2 team_code_v2/config.yaml (agents spec A2.7); the paper gives no gains.
+LAV_TURN = PIDGains(0.8, 0.5, 0.2, 40)
+LAV_SPEED = PIDGains(5.0, 0.5, 1.0, 40)
+
+
+class WindowedPID:
+    """The PID of LAV / TransFuser: integral = mean of the last ``n`` errors, no dt."""
+
+    def __init__(self, gains: PIDGains) -> None:
+        self.gains = gains
+        self.window: deque[float] = deque([0.0] * gains.n, maxlen=gains.n)
+
+    def step(self, error: float) -> float:
+        """Push ``error``; return the output."""
+        self.window.append(float(error))
+        g = self.gains
+        return g.kp * error + g.ki * float(np.mean(self.window)) + g.kd * (error - self.window[-2])
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Controller parameters (sources in brackets).
+
+    Attributes:
+        turn / speed: PID gains [LAV v2].
+        waypoint_hz: rate of the plan's waypoints [LAV: 4 Hz].
+        aim_index: per-command fallback preview waypoint, 0-based [LAV ``aim_point``].
+        curvature_window: (first, last) 0-based waypoint indices searched for the maximum
+            curvature [ours: 0.5 s to 2.5 s ahead at 4 Hz].
+        min_curvature: below this (1/m) the plan counts as straight [ours: 50 m radius].
+        min_step: plans whose steps are shorter (m) get the fallback aim [ours].
+        speed_ratio: per-command scale of the desired speed [LAV].
+        brake_speed: a desired speed below this (m/s) brakes [LAV: 0.2 m/step at 4 Hz].
+        clip_delta: the speed error is clipped to [0, clip_delta] m/s [LAV].
+        max_throttle: throttle cap [LAV].
+        max_speed: no throttle above this, m/s [LAV: 35 km/h].
+        stop_threshold: stop-head probability that forces a stop [ours: "high confidence"].
+        ego_size: ego box length, width (m) [CARLA Lincoln MKZ, approximate].
+        margin_moving / margin_static: box inflation per side (m) for moving / static others
+            [ours; LAV's point thresholds are 2.5 m / 1.0 m].
+        static_speed: mean speed (m/s) below which a prediction is static [LAV brake_speed].
+        behind_skip: others starting more than this far behind the ego are ignored (m) [LAV].
+    """
+
+    turn: PIDGains = LAV_TURN
+    speed: PIDGains = LAV_SPEED
+    waypoint_hz: float = 4.0
+    aim_index: tuple[int, ...] = (4, 4, 4, 3, 6, 6)
+    curvature_window: tuple[int, int] = (1, 9)
+    min_curvature: float = 0.02
+    min_step: float = 0.1
+    speed_ratio: tuple[float, ...] = (0.8, 0.8, 0.8, 0.6, 0.8, 0.8)
+    brake_speed: float = 0.8
+    clip_delta: float = 0.25
+    max_throttle: float = 0.8
+    max_speed: float = 35.0 / 3.6
+    stop_threshold: float = 0.5
+    ego_size: tuple[float, float] = (4.9, 2.1)
+    margin_moving: float = 0.5
+    margin_static: float = 0.2
+    static_speed: float = 0.8
+    behind_skip: float = 2.0
+
+
+class StopReason(enum.Enum):
+    """Why the controller braked (NONE: it did not)."""
+
+    NONE = "none"
+    PLAN = "plan"  # the plan's desired speed is below brake_speed
+    COLLISION = "collision"
+    TRAFFIC = "traffic"  # red light or stop sign
+
+
+@dataclass(frozen=True)
+class ControllerDebug:
+    """What the controller decided on one tick.
+
+    Attributes:
+        desired_speed: m/s from the plan.
+        aim_index: waypoint used as preview point.
+        aim_point: (2,) ego-frame preview point, m.
+        curvature: curvature at the preview point, 1/m (0 for the fallback).
+        angle: steering error, degrees / 90.
+        collision_with: index of the first other vehicle predicted to collide, or -1.
+        collision_step: waypoint index of that collision, or -1.
+        stop_reason: why it braked.
+    """
+
+    desired_speed: float
+    aim_index: int
+    aim_point: tuple[float, float]
+    curvature: float
+    angle: float
+    collision_with: int
+    collision_step: int
+    stop_reason: StopReason
+
+
+def _headings(path: np.ndarray, yaw0: np.ndarray, min_step: float) -> np.ndarray:
+    """(N, T+1, 2) paths starting at the current position -> (N, T) headings of each step.
+
+    A step shorter than ``min_step`` keeps the previous heading (``yaw0`` (N,) at start).
+    """
+    d = np.diff(path, axis=1)  # (N, T, 2)
+    out = np.empty(d.shape[:2])
+    prev = yaw0.astype(float).copy()
+    for t in range(d.shape[1]):
+        moving = np.hypot(d[:, t, 0], d[:, t, 1]) > min_step
+        prev = np.where(moving, np.arctan2(d[:, t, 1], d[:, t, 0]), prev)
+        out[:, t] = prev
+    return out
+
+
+def boxes_overlap(
+    ca: np.ndarray, yaw_a: np.ndarray, size_a: np.ndarray,
+    cb: np.ndarray, yaw_b: np.ndarray, size_b: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """Separating-axis test of oriented rectangles, broadcast over leading dims.
+
+    ``c*`` (..., 2) centres, ``yaw*`` (...) headings, ``size*`` (..., 2) length, width.
+    Returns (...) bool, True where the rectangles intersect.
+    """
+
+    def axes(yaw: np.ndarray) -> np.ndarray:  # (..., 2, 2): forward and lateral unit axes
+        c, s = np.cos(yaw), np.sin(yaw)
+        return np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)
+
+    ax_a, ax_b = axes(yaw_a), axes(yaw_b)
+    half_a, half_b = size_a / 2, size_b / 2
+    delta = cb - ca  # (..., 2)
+    separated = np.zeros(np.broadcast(delta[..., 0], yaw_a, yaw_b).shape, dtype=bool)
+    for axis in (ax_a[..., 0, :], ax_a[..., 1, :], ax_b[..., 0, :], ax_b[..., 1, :]):
+        dist = np.abs(np.sum(delta * axis, -1))
+        ra = np.sum(half_a * np.abs(np.einsum("...kj,...j->...k", ax_a, axis)), -1)
+        rb = np.sum(half_b * np.abs(np.einsum("...kj,...j->...k", ax_b, axis)), -1)
+        separated |= dist > ra + rb
+    return ~separated
+
+
+def menger_curvature(path: np.ndarray) -> np.ndarray:
+    """(T, 2) points -> (T,) curvature 1/m through each point and its neighbours (ends 0)."""
+    k = np.zeros(len(path))
+    a, b, c = path[:-2], path[1:-1], path[2:]
+    cross = np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
+    lengths = (
+        np.linalg.norm(b - a, axis=1)
+        * np.linalg.norm(c - b, axis=1)
+        * np.linalg.norm(c - a, axis=1)
+    )
+    k[1:-1] = np.where(lengths > 1e-9, 2.0 * cross / np.maximum(lengths, 1e-9), 0.0)
+    return k
+
+
+@dataclass(frozen=True)
+class PlanForControl:
+    """One sample of a model output, as numpy, in the ego frame.
+
+    Attributes:
+        plan: (T, 2) planned ego positions, m.
+        others_future: (N, T, 2) predicted positions of the other vehicles, m.
+        others_pose: (N, 3) their current x, y, yaw.
+        others_size: (N, 2) their length, width, m.
+        stop_probability: traffic-light / stop-sign stop probability in [0, 1].
+    """
+
+    plan: np.ndarray
+    others_future: np.ndarray
+    others_pose: np.ndarray
+    others_size: np.ndarray
+    stop_probability: float
+
+    @classmethod
+    def from_output(cls, output: InteractionNetOutput, index: int = 0) -> PlanForControl:
+        """Sample ``index`` of a model output (joint planning must have run)."""
+        jpp = output.jpp
+        if jpp is None:
+            raise ValueError("the model output has no trajectories (run_jpp=False)")
+        valid = jpp.others_valid[index].cpu().numpy()
+        stop = 0.0
+        if output.stop_logit is not None:
+            stop = float(output.stop_logit[index].sigmoid())
+        return cls(
+            plan=jpp.ego_plan[index].detach().cpu().numpy(),
+            others_future=jpp.others_future[index].detach().cpu().numpy()[valid],
+            others_pose=jpp.others_pose[index].detach().cpu().numpy()[valid],
+            others_size=output.others_size[index].detach().cpu().numpy()[valid],
+            stop_probability=stop,
+        )
+
+
+class CollisionAwareController:
+    """Stateful (PID windows): one instance per episode."""
+
+    def __init__(self, config: ControllerConfig = ControllerConfig()) -> None:
+        self.config = config
+        self.turn = WindowedPID(config.turn)
+        self.speed = WindowedPID(config.speed)
+
+    def check_collision(self, inp: PlanForControl) -> tuple[int, int]:
+        """(other index, step) of the first predicted box overlap, or (-1, -1)."""
+        cfg = self.config
+        n, t = inp.others_future.shape[:2]
+        if n == 0:
+            return -1, -1
+        origin = np.zeros((1, 1, 2))
+        ego_path = np.concatenate([origin, inp.plan[None]], axis=1)  # (1, T+1, 2)
+        ego_yaw = _headings(ego_path, np.zeros(1), cfg.min_step)  # (1, T)
+        other_path = np.concatenate([inp.others_pose[:, None, :2], inp.others_future], axis=1)
+        other_yaw = _headings(other_path, inp.others_pose[:, 2], cfg.min_step)  # (N, T)
+        step_len = np.linalg.norm(np.diff(other_path, axis=1), axis=-1)  # (N, T)
+        static = step_len.mean(axis=1) * cfg.waypoint_hz < cfg.static_speed  # (N,)
+        margin = np.where(static, cfg.margin_static, cfg.margin_moving)[:, None, None]  # (N,1,1)
+        ego_size = np.asarray(cfg.ego_size, dtype=float) + 2 * margin  # (N, 1, 2)
+        other_size = inp.others_size[:, None, :] + 2 * margin
+        hit = boxes_overlap(
+            inp.plan[None], ego_yaw, ego_size, inp.others_future, other_yaw, other_size
+        )  # (N, T)
+        hit &= (inp.others_pose[:, 0] >= -cfg.behind_skip)[:, None]
+        if not hit.any():
+            return -1, -1
+        steps = np.where(hit.any(axis=1), hit.argmax(axis=1), t)  # first hit per vehicle
+        first = int(steps.argmin())
+        return first, int(steps[first])
+
+    def preview_point(self, plan: np.ndarray, command: int) -> tuple[int, float]:
+        """(waypoint index, curvature) of the preview point: max curvature, else LAV's."""
+        cfg = self.config
+        path = np.concatenate([np.zeros((1, 2)), plan], axis=0)  # (T+1, 2), index 0 = ego
+        kappa = menger_curvature(path)[1:]  # (T,) at each waypoint
+        lo, hi = cfg.curvature_window
+        hi = min(hi, len(plan) - 2)
+        steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
+        if hi >= lo and steps[: hi + 2].min() > cfg.min_step:
+            i = lo + int(np.argmax(kappa[lo : hi + 1]))
+            if kappa[i] >= cfg.min_curvature:
+                return i, float(kappa[i])
+        return min(cfg.aim_index[command], len(plan) - 1), 0.0
+
+    def step(
+        self, inp: PlanForControl, speed: float, command: int
+    ) -> tuple[VehicleControl, ControllerDebug]:
+        """One control tick from the plan, the ego speed (m/s) and the behaviour index."""
+        cfg = self.config
+        path = np.concatenate([np.zeros((1, 2)), inp.plan], axis=0)
+        mean_step = float(np.linalg.norm(np.diff(path, axis=0), axis=1).mean())
+        desired = mean_step * cfg.waypoint_hz * cfg.speed_ratio[command]
+        aim_i, kappa = self.preview_point(inp.plan, command)
+        aim = inp.plan[aim_i]
+        angle = math.degrees(math.atan2(float(aim[1]), float(aim[0]))) / 90.0
+        steer = float(np.clip(self.turn.step(angle), -1.0, 1.0))
+        other, hit_step = self.check_collision(inp)
+        reason = StopReason.NONE
+        if inp.stop_probability >= cfg.stop_threshold:
+            reason = StopReason.TRAFFIC
+        elif other >= 0:
+            reason = StopReason.COLLISION
+        elif desired < cfg.brake_speed:
+            reason = StopReason.PLAN
+        delta = float(np.clip(desired - speed, 0.0, cfg.clip_delta))
+        throttle = float(np.clip(self.speed.step(delta), 0.0, cfg.max_throttle))
+        if reason is not StopReason.NONE or speed > cfg.max_speed:
+            throttle = 0.0
+        control = VehicleControl(
+            throttle=throttle, steer=steer, brake=1.0 if reason is not StopReason.NONE else 0.0
+        )
+        debug = ControllerDebug(
+            desired_speed=desired,
+            aim_index=aim_i,
+            aim_point=(float(aim[0]), float(aim[1])),
+            curvature=kappa,
+            angle=angle,
+            collision_with=other,
+            collision_step=hit_step,
+            stop_reason=reason,
+        )
+        return control, debug

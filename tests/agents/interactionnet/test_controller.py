@@ -1,0 +1,134 @@
+"""Collision-aware controller: crossing vs parallel traffic, steering sign, preview point."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from agents.interactionnet.controller import (
+    CollisionAwareController,
+    ControllerConfig,
+    PlanForControl,
+    StopReason,
+    boxes_overlap,
+    menger_curvature,
+)
+from harness.world.control import validate_control
+
+T, HZ, SPEED = 20, 4.0, 8.0  # 20 waypoints at 4 Hz, 8 m/s: 2 m per step
+STEPS = np.arange(1, T + 1) / HZ
+
+
+def _straight(speed=SPEED, y=0.0):
+    return np.stack([speed * STEPS, np.full(T, y)], -1)
+
+
+def _plan(others_future=(), poses=(), stop=0.0, plan=None):
+    n = len(poses)
+    return PlanForControl(
+        plan=_straight() if plan is None else plan,
+        others_future=np.asarray(others_future, float).reshape(n, T, 2),
+        others_pose=np.asarray(poses, float).reshape(n, 3),
+        others_size=np.tile([4.5, 2.0], (n, 1)),
+        stop_probability=stop,
+    )
+
+
+def test_boxes_overlap_analytic():
+    c0, yaw0, size = np.zeros(2), np.array(0.0), np.array([4.0, 2.0])
+    assert boxes_overlap(c0, yaw0, size, np.array([3.9, 0.0]), yaw0, size)  # touching ends
+    assert not boxes_overlap(c0, yaw0, size, np.array([4.1, 0.0]), yaw0, size)
+    assert not boxes_overlap(c0, yaw0, size, np.array([0.0, 2.1]), yaw0, size)
+    # Rotated 90 deg: the other box is 2 long along x now, so 3.1 m apart is clear, 2.9 not.
+    rot = np.array(math.pi / 2)
+    assert boxes_overlap(c0, yaw0, size, np.array([2.9, 0.0]), rot, size)
+    assert not boxes_overlap(c0, yaw0, size, np.array([3.1, 0.0]), rot, size)
+    # Diagonal: a 45 deg box whose corner reaches 1.414 m from its centre.
+    diag = np.array(math.pi / 4)
+    sq = np.array([2.0, 2.0])
+    assert boxes_overlap(c0, yaw0, sq, np.array([2.3, 0.0]), diag, sq)
+    assert not boxes_overlap(c0, yaw0, sq, np.array([2.5, 0.0]), diag, sq)
+
+
+def test_crossing_prediction_forces_a_stop():
+    # A vehicle 20 m ahead, 20 m to the left, driving right across the ego's path at 8 m/s:
+    # both reach (20, 0) at step 10 (2.5 s).
+    crossing = np.stack([np.full(T, 20.0), -20.0 + SPEED * STEPS], -1)
+    ctrl = CollisionAwareController()
+    control, debug = ctrl.step(_plan([crossing], [(20.0, -20.0, math.pi / 2)]), 7.0, 3)
+    assert debug.stop_reason is StopReason.COLLISION
+    assert debug.collision_with == 0 and 7 <= debug.collision_step <= 11
+    assert control.brake == 1.0 and control.throttle == 0.0
+    validate_control(control)
+
+
+def test_parallel_prediction_does_not_stop():
+    # Same speed in the next lane, 3.5 m to the right, 5 m ahead: never overlapping.
+    parallel = np.stack([5.0 + SPEED * STEPS, np.full(T, 3.5)], -1)
+    oncoming = np.stack([60.0 - SPEED * STEPS, np.full(T, -3.5)], -1)
+    plan = _plan([parallel, oncoming], [(5.0, 3.5, 0.0), (60.0, -3.5, math.pi)])
+    control, debug = CollisionAwareController().step(plan, 3.0, 3)  # below the 4.8 m/s wanted
+    assert debug.stop_reason is StopReason.NONE and debug.collision_with == -1
+    assert control.brake == 0.0 and control.throttle > 0.0
+
+
+def test_vehicles_behind_are_ignored_and_static_ones_block():
+    behind = np.stack([-10.0 + 10.0 * STEPS, np.zeros(T)], -1)  # fast from behind
+    _, debug = CollisionAwareController().step(_plan([behind], [(-10.0, 0.0, 0.0)]), 7.0, 3)
+    assert debug.stop_reason is StopReason.NONE
+    parked = np.tile([[15.0, 0.0]], (T, 1))  # standing in the ego's lane
+    _, debug = CollisionAwareController().step(_plan([parked], [(15.0, 0.0, 0.0)]), 7.0, 3)
+    assert debug.stop_reason is StopReason.COLLISION
+
+
+def test_confident_traffic_stop_forces_a_stop():
+    control, debug = CollisionAwareController().step(_plan(stop=0.9), 7.0, 3)
+    assert debug.stop_reason is StopReason.TRAFFIC and control.brake == 1.0
+    control, debug = CollisionAwareController().step(_plan(stop=0.2), 7.0, 3)
+    assert debug.stop_reason is StopReason.NONE
+
+
+def test_a_stationary_plan_brakes():
+    plan = np.tile([[0.05, 0.0]], (T, 1))
+    control, debug = CollisionAwareController().step(_plan(plan=plan), 0.0, 3)
+    assert debug.stop_reason is StopReason.PLAN and control.brake == 1.0
+
+
+@pytest.mark.parametrize("side, sign", [(3.0, 1.0), (-3.0, -1.0)])
+def test_steering_sign_is_carla(side, sign):
+    """A target to the right (y > 0) steers right (steer > 0)."""
+    plan = np.stack([SPEED * STEPS, side * STEPS / STEPS[-1]], -1)  # drifting sideways
+    control, debug = CollisionAwareController().step(_plan(plan=plan), 7.0, 3)
+    assert np.sign(control.steer) == sign and np.sign(debug.angle) == sign
+
+
+def test_desired_speed_and_throttle_follow_lav():
+    cfg = ControllerConfig()
+    ctrl = CollisionAwareController(cfg)
+    _, debug = ctrl.step(_plan(), 0.0, 3)  # follow-lane: speed ratio 0.6
+    assert debug.desired_speed == pytest.approx(SPEED * 0.6)
+    control, _ = CollisionAwareController(cfg).step(_plan(), 0.0, 2)  # straight: 0.8
+    # First tick: P on clip(6.4 - 0, 0, 0.25) plus I on its mean over 40, capped at 0.8.
+    expected = min(cfg.speed.kp * 0.25 + cfg.speed.ki * 0.25 / 40 + cfg.speed.kd * 0.25, 0.8)
+    assert control.throttle == pytest.approx(expected)
+    control, _ = CollisionAwareController(cfg).step(_plan(), 11.0, 2)  # above 35 km/h
+    assert control.throttle == 0.0
+
+
+def test_preview_point_is_the_waypoint_of_maximum_curvature():
+    menger = menger_curvature(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0], [3.0, 0.0]]))
+    assert menger[1] == pytest.approx(1.0)  # circle through (0,0), (1,1), (2,0): radius 1
+    # Straight for 10 m, then a right turn of radius 10 m: max curvature inside the window.
+    straight = [(2.0 * (i + 1), 0.0) for i in range(5)]
+    arc = [(10.0 + 10 * math.sin(a), 10 * (1 - math.cos(a))) for a in np.linspace(0.2, 1.5, T - 5)]
+    plan = np.array(straight + arc)
+    ctrl = CollisionAwareController()
+    index, kappa = ctrl.preview_point(plan, 3)
+    assert 4 <= index <= 9 and kappa > 0.05
+    _, debug = ctrl.step(_plan(plan=plan), 7.0, 3)
+    assert debug.aim_index == index and debug.angle > 0  # the turn is to the right
+    # A straight plan falls back to LAV's per-command aim waypoint.
+    assert ctrl.preview_point(_straight(), 3) == (3, 0.0)
+    assert ctrl.preview_point(_straight(), 4) == (6, 0.0)

@@ -1,0 +1,56 @@
+"""Waypoint generator: branches, refinement, accumulated deltas."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from agents.interactionnet.config import CPU, PAPER
+from agents.interactionnet.waypoints import DeltaGRU, EgoPlanner, VehicleEmbedding
+
+from .conftest import TINY
+
+
+@pytest.mark.parametrize("config", [TINY, CPU, PAPER])
+def test_embedding_is_embed_dim(config):
+    s = config.crop_pixels
+    emb = VehicleEmbedding(config)(torch.randn(3, config.feature_channels, s, s))
+    assert emb.shape == (3, config.embed_dim)
+
+
+def test_delta_gru_accumulates_its_steps():
+    gru = DeltaGRU(8, 16, 5)
+    emb = torch.randn(2, 8)
+    traj = gru(emb)
+    assert traj.shape == (2, 5, 2)
+    out, _ = gru.gru(emb.unsqueeze(1).expand(-1, 5, -1))
+    deltas = gru.head(out)  # (2, 5, 2) per-step differences
+    torch.testing.assert_close(traj[:, 0], deltas[:, 0])
+    torch.testing.assert_close(traj[:, 1:] - traj[:, :-1], deltas[:, 1:])
+
+
+@pytest.mark.parametrize("config", [TINY, PAPER])
+def test_ego_planner_selects_the_commanded_branch(config):
+    planner = EgoPlanner(config)
+    b, t = 4, config.num_waypoints
+    emb = torch.randn(b, config.embed_dim)
+    command = torch.tensor([0, 3, 3, 5])
+    target, speed = torch.randn(b, 2) * 20, torch.rand(b) * 8
+    branches, plan = planner(emb, command, target, speed, all_branches=True)
+    assert branches.shape == (b, 6, t, 2) and plan.shape == (b, t, 2)
+    none, fast = planner(emb, command, target, speed)
+    assert none is None
+    torch.testing.assert_close(fast, plan)  # running only the commanded branch is the same
+    # Each sample depends on its own command only.
+    _, other = planner(emb, torch.tensor([1, 3, 3, 5]), target, speed)
+    torch.testing.assert_close(other[1:], plan[1:])
+    assert (other[0] - plan[0]).abs().max() > 0
+
+
+def test_refinement_uses_the_target_and_the_speed():
+    planner = EgoPlanner(TINY)
+    emb, cmd = torch.randn(1, TINY.embed_dim), torch.tensor([3])
+    _, a = planner(emb, cmd, torch.tensor([[20.0, 0.0]]), torch.tensor([5.0]))
+    _, b = planner(emb, cmd, torch.tensor([[20.0, 15.0]]), torch.tensor([5.0]))
+    _, c = planner(emb, cmd, torch.tensor([[20.0, 0.0]]), torch.tensor([0.0]))
+    assert (a - b).abs().max() > 0 and (a - c).abs().max() > 0
