@@ -93,8 +93,8 @@ def _segments_cross(p: np.ndarray, q: np.ndarray) -> np.ndarray:
         t = (w[..., 0] * s[..., 1] - w[..., 1] * s[..., 0]) / den
         u = (w[..., 0] * r[..., 1] - w[..., 1] * r[..., 0]) / den
     hit = (np.abs(den) > 1e-12) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
-    pts = p0[:, None, :] + t[..., None] * r
-    return pts[hit]
+    i, j = np.nonzero(hit)
+    return p0[i] + t[i, j][:, None] * r[i, 0]
 
 
 def box_polygon_contact(box: Box, poly: np.ndarray) -> tuple[float, float] | None:

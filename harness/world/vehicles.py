@@ -182,6 +182,7 @@ class BackgroundVehicle(IDMVehicle):
         self._fixed_stop = _INF
         self._leader: tuple[float, float] = (_INF, 0.0)
         self._a_curve = _INF
+        self._dt = 0.05
         self._extend_route()
 
     # ----------------------------------------------------------------- route
@@ -241,6 +242,7 @@ class BackgroundVehicle(IDMVehicle):
             self._stopped_sign = None
         elif held is not None and held != self._next_connector() and self.s - half > 0.5:
             ctx.junctions.release(self.id)
+        self._dt = ctx.dt
         self._pending = None
         self._fixed_stop = _INF
         self._a_curve = _INF
@@ -453,6 +455,8 @@ class BackgroundVehicle(IDMVehicle):
             stop = min(stop, self._pending[1])
         if stop < _INF:
             a = min(a, idm_accel(p, v, v0, max(stop, 0.0), v, s0=p.stop_line_gap))
+            if stop < p.stop_line_gap + 0.5 and v < 1.0:
+                a = -v / self._dt  # settle: IDM only creeps asymptotically to a standstill
         a = min(a, self._a_curve)
         if self.crash_t is not None:
             a = -p.max_decel

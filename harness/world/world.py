@@ -234,6 +234,9 @@ class World:
                 if -2.0 <= s <= info.length + 2.0 and abs(lat) < 2.5:
                     out.append(c)
         horizon = int(max(10.0, 3.0 * self.ego.speed))
+        near = self.route.points[self.route_index]
+        if math.hypot(near[0] - ex, near[1] - ey) > 5.0:
+            return sorted(set(out))  # off its route: no claim ahead
         for li in self.route.lane_indices[self.route_index: self.route_index + horizon]:
             if self.graph.junction_of(li) is not None:
                 out.append(tuple(li))
