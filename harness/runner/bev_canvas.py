@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -118,6 +119,20 @@ def world_to_bev(xy: np.ndarray, ego_x: float, ego_y: float, ego_yaw: float,
     left = -d[..., 0] * s + d[..., 1] * c
     cx, cy = view.centre
     return np.stack([cx - left * view.ppm, cy - fwd * view.ppm], axis=-1)
+
+
+def trajectory_xy(value: Any) -> np.ndarray | None:
+    """(T, 2) world positions from a prediction: an array (T, 2), or a ``(times, xy)``
+    or ``(xy, times)`` pair (the agent API publishes ``(times, xy)``); None if neither."""
+    try:
+        if isinstance(value, tuple | list) and len(value) == 2:
+            parts = [np.asarray(v, np.float64) for v in value]
+            if parts[0].ndim != parts[1].ndim:
+                value = parts[0] if parts[0].ndim == 2 else parts[1]
+        xy = np.asarray(value, np.float64)
+    except (TypeError, ValueError):
+        return None
+    return xy if xy.ndim == 2 and xy.shape[1] == 2 else None
 
 
 def box_corners(x, y, yaw, length, width, front: float = 0.0) -> np.ndarray:

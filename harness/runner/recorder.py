@@ -37,6 +37,7 @@ from harness.runner.bev_canvas import (
     BevView,
     Marker,
     StaticMap,
+    trajectory_xy,
 )
 from harness.world.layout import DenseRoute
 from harness.world.state import WorldState
@@ -118,18 +119,6 @@ _DESCRIBE: dict[EventKind, Callable[[Event], str]] = {
 def describe_event(event: Event) -> str:
     """The banner text of an event, e.g. ``"collision: vehicle 12"``, ``"red light 3"``."""
     return _DESCRIBE[event.kind](event)
-
-
-def trajectory_xy(value: Any) -> np.ndarray | None:
-    """(T, 2) world positions from a prediction: an array (T, 2), or a ``(times, xy)``
-    or ``(xy, times)`` pair (the agent API publishes ``(times, xy)``); None if neither."""
-    if isinstance(value, tuple | list) and len(value) == 2:
-        parts = [np.asarray(v, np.float64) for v in value]
-        if parts[0].ndim != parts[1].ndim:
-            xy = parts[0] if parts[0].ndim == 2 else parts[1]
-            return xy if xy.ndim == 2 and xy.shape[1] == 2 else None
-    xy = np.asarray(value, np.float64)
-    return xy if xy.ndim == 2 and xy.shape[1] == 2 else None
 
 
 _ORDER = ("left", "front", "center", "centre", "right", "rear", "back")
@@ -216,7 +205,9 @@ def compose_frame(state: WorldState, town: StaticMap | Any, *,
             :func:`camera_images`); none: the BEV takes the whole frame.
         route: the dense route (drawn as a thin line when ``layout.draw_route``).
         plan: (T, 2) the ego's planned world positions, m.
-        predictions: actor id -> predicted trajectory (see :func:`trajectory_xy`).
+        predictions: actor id -> predicted trajectory (see :func:`trajectory_xy`). A plan
+            or prediction of another shape is not drawn (an agent's bad output never
+            stops the recording).
         events: every event of the route so far; those of the last ``layout.banner_s``
             seconds are in the banner and ringed on the BEV, all are counted.
         route_completion: RC in %, shown in the status line when given.
@@ -233,7 +224,7 @@ def compose_frame(state: WorldState, town: StaticMap | Any, *,
             preds[int(aid)] = xy
     bev = painter.draw(
         state, route_xy=route.points if route is not None and layout.draw_route else None,
-        plan=None if plan is None else np.asarray(plan, np.float64).reshape(-1, 2),
+        plan=None if plan is None else trajectory_xy(plan),
         predictions=preds, markers=[Marker((e.location[0], e.location[1])) for e in recent])
     s = layout.font_scale
     y = 4

@@ -29,6 +29,7 @@ from harness.runner.recorder import (
     describe_event,
     trajectory_xy,
 )
+from harness.world.layout import LightState
 from harness.world.state import ActorClass, ActorTable, EgoState, WorldState
 from harness.world.towns import get_town
 from metrics.records import ActorKind, Event, EventKind
@@ -140,6 +141,22 @@ def test_trajectories_land_where_the_transform_says(painter_map):
     assert _close(img[int(round(v)), int(round(u))], PAPER_PALETTE.vehicle)
 
 
+def test_signals_and_pedestrians(painter_map):
+    m, static = painter_map
+    light = m.traffic_lights[0]
+    (x0, y0), (x1, y1) = light.stop_lines[0].start, light.stop_lines[0].end
+    mid = ((x0 + x1) / 2, (y0 + y1) / 2)
+    view = BevView(240, 240, 60.0)
+    ego = _ego(x=mid[0] + 8.0, y=mid[1], yaw=0.0)  # the stop line is 8 m behind the ego
+    ped = (5, int(ActorClass.PEDESTRIAN), ego.x + 10.0, ego.y, 0.0)  # 10 m ahead
+    for st, colour in ((LightState.RED, PAPER_PALETTE.light_red),
+                       (LightState.GREEN, PAPER_PALETTE.light_green)):
+        state = WorldState(1.0, 20, ego, _actors([ped]), {light.id: st}, (), TOWN)
+        img = BevPainter(static, view).draw(state)
+        assert _close(img[int(120 + 8.0 * view.ppm), 120], colour)
+        assert _close(img[int(120 - 10.0 * view.ppm), 120], PAPER_PALETTE.pedestrian)
+
+
 def test_trajectory_formats():
     xy = np.array([[1.0, 2.0], [3.0, 4.0]])
     times = np.array([0.5, 1.0])
@@ -147,6 +164,7 @@ def test_trajectory_formats():
         np.testing.assert_array_equal(trajectory_xy(value), xy)
     assert trajectory_xy(np.zeros(3)) is None
     assert trajectory_xy((np.zeros(2), np.zeros((2, 3)))) is None
+    assert trajectory_xy("junk") is None and trajectory_xy({"a": 1}) is None
 
 
 def test_event_descriptions_cover_every_kind():
@@ -233,14 +251,20 @@ def test_close_after_an_exception_keeps_a_valid_video_and_no_partial_file(tmp_pa
         rec.add(_state())
 
 
-def test_a_failing_add_then_close_leaves_only_finished_frames(tmp_path):
+def test_a_failing_add_then_close_leaves_only_finished_frames(tmp_path, monkeypatch):
     rec = RouteRecorder(tmp_path / "r.mp4", town_map=get_town(TOWN), layout=SMALL_LAYOUT,
                         render_cameras=False)
+    rec.add(_state(), plan=np.zeros(3), predictions={4: "junk"})  # bad shapes: not drawn
     rec.add(_state())
-    with pytest.raises(ValueError):
-        rec.add(_state(), plan=np.zeros(3))  # 3 numbers are no (T, 2) plan
+
+    def boom(*args, **kwargs):
+        raise MemoryError("no frame")
+
+    monkeypatch.setattr(recorder_mod, "compose_frame", boom)
+    with pytest.raises(MemoryError):
+        rec.add(_state())
     rec.close()
-    assert _files(tmp_path) == ["r.mp4"] and len(_read(tmp_path / "r.mp4")) == 1
+    assert _files(tmp_path) == ["r.mp4"] and len(_read(tmp_path / "r.mp4")) == 2
 
 
 def test_abort_and_empty_recordings_leave_nothing(tmp_path):
