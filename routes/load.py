@@ -22,7 +22,8 @@ A suite file is JSON with this schema (version 1)::
           ],
           "profile": "longest6",          # optional, default: the suite's default_profile
           "seed": 1234,                   # int >= 0; repetition k runs with seed + k
-          "stats": {"length_m": 180.2, "intersections": 2}   # optional, informational
+          "stats": {"length_m": 180.2, "keypoint_length_m": 178.9,
+                    "intersections": 2}   # optional, informational (routes.generate)
         }
       ]
     }
@@ -73,7 +74,7 @@ _ROUTE_KEYS = {
 _ROUTE_REQUIRED = ("route_id", "town", "keypoints", "weather", "daytime",
                    "traffic_density", "pedestrian_density", "seed")
 _SCENARIO_KEYS = {"kind", "trigger_s", "params"}
-_STATS_KEYS = {"length_m", "intersections"}
+_STATS_KEYS = {"length_m", "keypoint_length_m", "intersections"}
 
 
 class SuiteError(ValueError):
@@ -87,10 +88,12 @@ class RouteStats:
     Attributes:
         length_m: dense route length (1 m lane-graph plan), m.
         intersections: number of distinct junctions the dense route passes through.
+        keypoint_length_m: length of the keypoint polyline, m (LB1's ``route_length``).
     """
 
     length_m: float
     intersections: int
+    keypoint_length_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -240,7 +243,10 @@ def _route(ctx: _Ctx, entry: dict, default_profile: str) -> tuple[RouteSpec, Rou
         n = s.get("intersections", 0)
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
             raise ctx.fail("stats.intersections", f"{n!r} is not an integer >= 0")
-        stats = RouteStats(_number(ctx, "stats.length_m", s.get("length_m"), lo=0.0), n)
+        kp = s.get("keypoint_length_m")
+        stats = RouteStats(_number(ctx, "stats.length_m", s.get("length_m"), lo=0.0), n,
+                           None if kp is None else _number(ctx, "stats.keypoint_length_m", kp,
+                                                           lo=0.0))
     spec = RouteSpec(
         route_id=ctx.route_id or "",
         town=town,

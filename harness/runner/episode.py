@@ -14,7 +14,10 @@ exception out of :func:`run_episode`:
 - ``run_step`` runs past ``step_timeout_s``: ``Failed - Agent timed out``.
 
 Tracebacks and messages go to ``<log_dir>/<route_id>_rep<k>.log``; the failure message is
-also kept in ``extras["failure"]``.
+also kept in ``extras["failure"]``. The per-tick samples (:mod:`harness.runner.samples`)
+are summarised by :func:`metrics.extras.compact_result` before the record leaves the
+worker. Wall-clock values are ``duration_system_s`` and ``extras["wall_agent_step_s"]``
+(mean / max ``run_step`` time, s); everything else is a function of route, seed and agent.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from harness.runner.samples import Samples
 from harness.runner.watchdog import StepTimeout, Watchdog
 from harness.world.config import WorldConfig
 from harness.world.control import InvalidControlError, validate_control
+from metrics.extras import compact_result
 from metrics.profiles import RouteLengthSource, get_profile
 from metrics.records import RouteResult, RouteStatus
 from routes.spec import RouteSpec
@@ -159,6 +163,7 @@ class _Episode:
         self.samples = Samples()
         self.agent: AutonomousAgent | None = None
         self.world = self.rig = self.criteria = self.state = None
+        self.events: list = []  # the route's scenario events (harness.world.scenarios)
         self.t0 = time.perf_counter()
         self.last_report = self.t0
 
@@ -166,12 +171,14 @@ class _Episode:
 
     def _start_world(self) -> None:
         from harness.criteria import RouteCriteria
+        from harness.world.scenarios import install_scenarios
         from harness.world.world import World
 
         try:
             self.world = World(self.config.world)
             seed = self.route.seed + self.config.seed_offset + self.task.repetition
             self.state = self.world.reset(self.route, seed)
+            self.events = install_scenarios(self.world, self.route)
             self.criteria = RouteCriteria(self.profile, self.world.route, self.world.map,
                                           self.route)
         except Exception as e:
@@ -182,7 +189,12 @@ class _Episode:
     def _start_agent(self) -> None:
         from agents.registry import resolve_agent
         from harness.runner.plan import gps_plan, world_plan
-        from harness.sensors import SensorRig, world_to_gnss
+        from harness.sensors.gnss import world_to_gnss
+        from harness.sensors.rig import SensorRig
+
+        def to_gps(x: float, y: float, z: float) -> dict[str, float]:
+            lat, lon, alt = world_to_gnss(x, y, z)
+            return {"lat": lat, "lon": lon, "z": alt}
 
         setup = Watchdog(self.config.setup_timeout_s)
         try:
@@ -195,10 +207,9 @@ class _Episode:
                                 f"{self.agent.track!r}")
             seed = self.route.seed + self.config.seed_offset + self.task.repetition
             self.rig = SensorRig(specs, self.world.map, self.route.weather,
-                                 self.route.daytime, seed,
-                                 privileged=self.agent.track is Track.PRIVILEGED)
+                                 self.route.daytime, seed)
             plan = world_plan(self.world.route)
-            setup.call(self.agent.set_global_plan, gps_plan(plan, world_to_gnss), plan)
+            setup.call(self.agent.set_global_plan, gps_plan(plan, to_gps), plan)
         except (Exception, StepTimeout) as e:
             raise _Abort(RouteStatus.AGENT_SETUP_FAILED,
                          f"agent set-up failed: {_describe(e)}\n"
@@ -292,6 +303,11 @@ class _Episode:
         if self.world is None or self.criteria is None:
             return failed_result(self.task, status, message.splitlines()[0],
                                  time.perf_counter() - self.t0)
+        if message is not None:  # an external failure: end the criteria (their finish)
+            try:
+                status = self.criteria.status_at_end(status)
+            except Exception as e:
+                self.log.write(f"criteria finish failed (ignored): {_describe(e)}")
         return self._result(status, message)
 
     def _destroy_agent(self) -> None:
@@ -311,18 +327,20 @@ class _Episode:
     def _result(self, status: RouteStatus, message: str | None) -> RouteResult:
         extras = self.samples.extras()
         extras["scenario_count"] = len(self.route.scenarios)
-        extras["agent_step_s"] = {"mean": self.watchdog.total_s / max(self.watchdog.calls, 1),
-                                  "max": self.watchdog.max_s, "calls": self.watchdog.calls}
+        extras["scenarios_triggered"] = sum(ev.started_t is not None for ev in self.events)
+        extras["wall_agent_step_s"] = {
+            "mean": self.watchdog.total_s / max(self.watchdog.calls, 1),
+            "max": self.watchdog.max_s, "calls": self.watchdog.calls}
         if message:
             extras["failure"] = message.splitlines()[0]
-        return RouteResult(
+        return compact_result(RouteResult(
             route_id=self.route.route_id, repetition=self.task.repetition, status=status,
             events=tuple(self.criteria.events),
             route_completion=float(self.criteria.route_completion),
             route_length_m=self._route_length(), duration_game_s=float(self.state.t),
             duration_system_s=time.perf_counter() - self.t0, town=self.route.town,
             weather=self.route.weather, daytime=self.route.daytime, extras=extras,
-        )
+        ))
 
 
 def run_episode(task: EpisodeTask, config: EpisodeConfig,

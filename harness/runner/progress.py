@@ -3,7 +3,8 @@
 The bar counts route metres (each record's keypoint length, times its route completion
 while it runs), so its rate and ETA follow the work left, not the route count. Around it:
 records done / total, the route completion of the running records, and the ratio of
-simulated time to wall time so far.
+simulated time to wall time so far. When the stream is not a terminal (a CI log), the
+bar is replaced by one line per finished record.
 """
 
 from __future__ import annotations
@@ -42,9 +43,13 @@ class ProgressBar:
         self.finished_m = 0.0
         self.game_s = 0.0
         self.t0 = time.perf_counter()
-        self.bar = tqdm(total=round(sum(self.length.values())), unit="m", disable=not enabled,
-                        file=stream or sys.stderr, dynamic_ncols=True, smoothing=0.1,
-                        bar_format="{desc}|{bar}| {postfix} [{elapsed}<{remaining}]")
+        self.stream = stream or sys.stderr
+        tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.lines = enabled and not tty
+        self.bar = tqdm(total=round(sum(self.length.values())), unit="m",
+                        disable=not (enabled and tty), file=self.stream, dynamic_ncols=True,
+                        smoothing=0.1, mininterval=0.2,
+                        bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]")
         self._draw()
 
     def _draw(self) -> None:
@@ -55,9 +60,9 @@ class ProgressBar:
         game = self.game_s + sum(p.game_s for p in self.running.values())
         current = ", ".join(f"{self.names.get(k, k[0])}: RC {p.route_completion:.0f}%"
                             for k, p in sorted(self.running.items()))
-        self.bar.set_description_str(f"routes {self.done}/{self.total}", refresh=False)
         ratio = f"game/wall {game / wall:.2f}x" if wall > 0 and game > 0 else ""
-        self.bar.set_postfix_str(" | ".join(s for s in (current, ratio) if s), refresh=False)
+        parts = (f"routes {self.done}/{self.total}", current, ratio)
+        self.bar.set_description_str(" | ".join(p for p in parts if p), refresh=False)
         self.bar.refresh()
 
     def update(self, progress: EpisodeProgress) -> None:
@@ -71,6 +76,10 @@ class ProgressBar:
         self.done += 1
         self.finished_m += self.length.get(task.key, 0.0)
         self.game_s += result.duration_game_s
+        if self.lines:
+            print(f"[{self.done}/{self.total}] {result.record_name}: {result.status.value} "
+                  f"(RC {result.route_completion:.1f} %, {result.duration_game_s:.1f} s game, "
+                  f"{result.duration_system_s:.1f} s wall)", file=self.stream, flush=True)
         self._draw()
 
     def close(self) -> None:

@@ -97,3 +97,24 @@ def test_validate_predictions_accepts_times_and_positions():
 def test_validate_predictions_rejects_bad_shapes(bad, match):
     with pytest.raises(ValueError, match=match):
         validate_predictions(bad)
+
+
+def test_the_30_line_agent_of_docs_agents_md_drives_the_smoke_routes(tmp_path):
+    """The code block of docs/agents.md, run as a user would (path:Class)."""
+    from pathlib import Path
+
+    from harness.runner.episode import EpisodeConfig, EpisodeTask, run_episode
+    from metrics.records import RouteStatus
+    from routes import load_suite
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "agents.md").read_text()
+    code = doc.split("<!-- agent-example -->\n```python\n", 1)[1].split("```", 1)[0]
+    assert len(code.strip().splitlines()) <= 40
+    path = tmp_path / "follow_route.py"
+    path.write_text(code)
+    suite = load_suite("smoke")
+    config = EpisodeConfig(agent=f"{path}:FollowRoute", profile="lb1")
+    for i in (0, 1):  # straight through a light; a turn at a stop sign
+        r = run_episode(EpisodeTask(i, 0, suite.routes[i]), config)
+        assert r.status is RouteStatus.COMPLETED, r.extras.get("failure")
+        assert r.route_completion == pytest.approx(100.0)

@@ -124,3 +124,149 @@ def test_console_script_exits_2_with_one_line():
     assert proc.stdout == ""
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ib-eval: error: unknown suite")
+
+
+# --------------------------------------------------------------------------- real runs
+
+FAULTS = ROOT / "tests" / "harness" / "runner" / "fault_agents.py"
+RUN_FILES = ("results.json", "routes.csv", "summary.csv", "tables.csv", "run.json")
+
+
+def _run(argv: list[str]) -> int:
+    with pytest.raises(SystemExit) as info:
+        eval_main(argv)
+    return info.value.code
+
+
+def _records(out: Path, strip_wall: bool = True) -> list[dict]:
+    data = json.loads((out / "results.json").read_text())
+    records = data["_ib"]["records"]  # our typed records beside the CARLA ones
+    if strip_wall:
+        for r in records:
+            r["duration_system_s"] = 0.0
+            r["extras"] = {k: v for k, v in r["extras"].items() if not k.startswith("wall_")}
+    return records
+
+
+def test_smoke_suite_subprocess_writes_valid_files(tmp_path):
+    from metrics.io import read_run
+
+    out = tmp_path / "run"
+    exe = Path(sys.executable).parent / "ib-eval"
+    proc = subprocess.run([str(exe), "--suite", "smoke", "--agent", f"{FAULTS}:Straight",
+                           "--out", str(out), "--junit", str(tmp_path / "junit.xml")],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert all((out / f).is_file() for f in RUN_FILES)
+    results, meta = read_run(out)
+    assert [r.record_name for r in results] == [f"RouteScenario_{i}_rep0" for i in range(3)]
+    assert meta.suite == "smoke" and meta.agent == "Straight" and meta.total_routes == 3
+    assert results[0].status.value == "Completed"  # route 0 is straight
+    assert "DS" in proc.stdout and "3/3 records (lb1)" in proc.stdout
+    assert (tmp_path / "junit.xml").read_text().count("<testcase ") == 3
+    data = json.loads((out / "results.json").read_text())
+    assert data["_checkpoint"]["progress"] == [3, 3]
+    assert [r["route_id"] for r in data["_checkpoint"]["records"]] == [
+        f"RouteScenario_{i}_rep0" for i in range(3)]
+
+
+def test_workers_1_and_2_give_the_same_records(tmp_path):
+    base = ["--suite", "smoke", "--agent", f"{FAULTS}:Straight", "--quiet", "--seed", "3"]
+    assert _run(base + ["--out", str(tmp_path / "w1"), "--workers", "1"]) == 0
+    assert _run(base + ["--out", str(tmp_path / "w2"), "--workers", "2"]) == 0
+    assert _records(tmp_path / "w1") == _records(tmp_path / "w2")
+    assert (tmp_path / "w1" / "routes.csv").read_text().count("\n") == 4
+
+
+def test_fail_under_exits_1_after_writing_every_file(tmp_path, capsys):
+    out = tmp_path / "run"
+    argv = ["--suite", "smoke", "--route-ids", "1", "--agent", f"{FAULTS}:Straight",
+            "--quiet", "--out", str(out), "--fail-under", "90"]
+    assert _run(argv) == 1  # the straight agent leaves the turning route 1
+    assert "below --fail-under 90" in capsys.readouterr().err
+    assert all((out / f).is_file() for f in RUN_FILES)
+
+
+def test_a_dying_worker_is_retried_then_simulation_crashed(tmp_path):
+    out = tmp_path / "run"
+    argv = ["--suite", "smoke", "--route-ids", "0,2", "--agent", f"{FAULTS}:KillWorker",
+            "--quiet", "--out", str(out), "--workers", "2"]
+    assert _run(argv) == 0  # route failures are not process failures
+    records = _records(out)
+    assert [r["status"] for r in records] == ["Failed - Simulation crashed"] * 2
+    assert all("2 attempt(s)" in r["extras"]["failure"] for r in records)
+
+
+def test_sigkill_mid_suite_then_resume(tmp_path):
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    exe = Path(sys.executable).parent / "ib-eval"
+    argv = [str(exe), "--suite", "smoke", "--agent", f"{FAULTS}:SlowStraight", "--quiet",
+            "--out", str(out)]
+    proc = subprocess.Popen(argv, cwd=tmp_path, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if (out / "results.json").exists() and len(_records(out)) >= 1:
+                break
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(10)
+    before = _records(out, strip_wall=False)
+    assert 1 <= len(before) < 3, "the kill should land mid-suite"
+    assert _run(argv[1:] + ["--resume"]) == 0
+    after = _records(out, strip_wall=False)
+    assert [r["route_id"] for r in after] == ["0", "1", "2"]
+    assert after[:len(before)] == before  # kept as they were, byte for byte
+
+
+def test_sigint_stops_cleanly_keeping_finished_records(tmp_path):
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    exe = Path(sys.executable).parent / "ib-eval"
+    argv = [str(exe), "--suite", "smoke", "--agent", f"{FAULTS}:SlowStraight", "--quiet",
+            "--out", str(out), "--workers", "2"]
+    proc = subprocess.Popen(argv, cwd=tmp_path, start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "results.json").exists() and len(_records(out)) >= 1:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the runner and its workers
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "--resume" in stderr
+    kept = _records(out)
+    assert 1 <= len(kept) < 3
+    assert all(r["status"] == "Completed" or r["status"].startswith("Failed - Agent")
+               for r in kept), "an interrupted record must not be written as a failure"
+    assert _run(argv[1:] + ["--resume"]) == 0
+    assert [r["route_id"] for r in _records(out)] == ["0", "1", "2"]
+
+
+def test_ray_backend_matches_the_process_backend(tmp_path):
+    base = ["--suite", "smoke", "--route-ids", "0", "--agent", f"{FAULTS}:Straight",
+            "--quiet"]
+    assert _run(base + ["--out", str(tmp_path / "p")]) == 0
+    assert _run(base + ["--out", str(tmp_path / "r"), "--backend", "ray", "--workers",
+                        "1"]) == 0
+    assert _records(tmp_path / "p") == _records(tmp_path / "r")
+
+
+@pytest.mark.slow
+def test_ray_backend_full_smoke_suite_two_workers(tmp_path):
+    base = ["--suite", "smoke", "--agent", f"{FAULTS}:Straight", "--quiet", "--repetitions",
+            "2"]
+    assert _run(base + ["--out", str(tmp_path / "p"), "--workers", "2"]) == 0
+    assert _run(base + ["--out", str(tmp_path / "r"), "--backend", "ray", "--workers",
+                        "2"]) == 0
+    assert _records(tmp_path / "p") == _records(tmp_path / "r")

@@ -1,0 +1,108 @@
+"""Tiny agents that misbehave on purpose, for the runner's fault-isolation tests.
+
+Loaded by path (``tests/harness/runner/fault_agents.py:Name``), as a user agent would be.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+from agents.api import AutonomousAgent, Track, VehicleControl
+
+
+class Straight(AutonomousAgent):
+    """Holds the wheel straight at a gentle throttle; no sensors."""
+
+    def run_step(self, input_data, timestamp):
+        return VehicleControl(throttle=0.4)
+
+
+class Standstill(AutonomousAgent):
+    """Brakes forever (the route ends on its timeout or blocked criterion)."""
+
+    def run_step(self, input_data, timestamp):
+        return VehicleControl(brake=1.0)
+
+
+class RaiseInSetup(AutonomousAgent):
+    def setup(self, path_to_conf_file):
+        raise RuntimeError("cannot load weights from nowhere")
+
+    def run_step(self, input_data, timestamp):
+        return VehicleControl()
+
+
+class RaiseInRunStep(AutonomousAgent):
+    """Drives for 1 s of simulation time, then raises."""
+
+    def run_step(self, input_data, timestamp):
+        if timestamp >= 1.0:
+            raise ValueError("planner exploded")
+        return VehicleControl(throttle=0.4)
+
+
+class HangInRunStep(AutonomousAgent):
+    """Blocks (in Python) from t = 0.5 s on."""
+
+    def run_step(self, input_data, timestamp):
+        if timestamp >= 0.5:
+            time.sleep(3600)
+        return VehicleControl(throttle=0.4)
+
+
+class NaNControl(AutonomousAgent):
+    def run_step(self, input_data, timestamp):
+        return VehicleControl(throttle=0.3, steer=math.nan if timestamp >= 0.5 else 0.0)
+
+
+class OutOfRange(AutonomousAgent):
+    def run_step(self, input_data, timestamp):
+        return VehicleControl(throttle=1.5)
+
+
+class NotAControl(AutonomousAgent):
+    def run_step(self, input_data, timestamp):
+        return (0.5, 0.0, 0.0)
+
+
+class BadSensors(AutonomousAgent):
+    def sensors(self):
+        return [{"type": "sensor.camera.xray", "id": "x"}]
+
+    def run_step(self, input_data, timestamp):
+        return VehicleControl()
+
+
+class KillWorker(AutonomousAgent):
+    """Takes its whole process down, as a segfault would."""
+
+    def run_step(self, input_data, timestamp):
+        os._exit(9)
+
+
+class SpeedReader(AutonomousAgent):
+    """Declares a speedometer and GNSS; drives straight; checks what it gets."""
+
+    def setup(self, path_to_conf_file):
+        self.track = Track.SENSORS
+        self.seen: list[str] = []
+
+    def sensors(self):
+        return [{"type": "sensor.speedometer", "id": "speed"},
+                {"type": "sensor.other.gnss", "id": "gps", "x": 0.0, "y": 0.0, "z": 0.0,
+                 "roll": 0.0, "pitch": 0.0, "yaw": 0.0}]
+
+    def run_step(self, input_data, timestamp):
+        assert set(input_data) == {"speed", "gps"}, sorted(input_data)
+        assert self._global_plan and self._global_plan_world_coord
+        return VehicleControl(throttle=0.4)
+
+
+class SlowStraight(Straight):
+    """Straight, but each step takes 5 ms of wall time (to be killed mid-suite)."""
+
+    def run_step(self, input_data, timestamp):
+        time.sleep(0.005)
+        return super().run_step(input_data, timestamp)

@@ -1,0 +1,85 @@
+"""One route record over the real world: every fault of an agent becomes a record."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+import pytest
+
+from harness.runner.episode import EpisodeConfig, EpisodeTask, run_episode
+from metrics.records import RouteStatus
+from routes import load_suite
+
+AGENTS = Path(__file__).with_name("fault_agents.py")
+
+
+@pytest.fixture(scope="module")
+def straight_route():
+    """Smoke route 0: 150 m straight through a signalised junction, town01."""
+    return load_suite("smoke").routes[0]
+
+
+def _run(route, agent: str, tmp_path, **kw):
+    cfg = EpisodeConfig(agent=f"{AGENTS}:{agent}", profile="lb1", log_dir=str(tmp_path), **kw)
+    return run_episode(EpisodeTask(0, 0, route), cfg)
+
+
+def _log(tmp_path) -> str:
+    return (tmp_path / "0_rep0.log").read_text()
+
+
+def test_straight_agent_completes_the_straight_route(straight_route, tmp_path):
+    r = _run(straight_route, "Straight", tmp_path)
+    assert r.status is RouteStatus.COMPLETED
+    assert r.route_completion == pytest.approx(100.0)
+    assert r.route_length_m == pytest.approx(150.0, abs=0.5)  # lb1: keypoint polyline
+    assert 5.0 < r.duration_game_s < 60.0
+    summary = r.extras["summary"]
+    assert summary["mean_speed_mps"] > 3.0
+    assert r.extras["wall_agent_step_s"]["calls"] == round(r.duration_game_s / 0.05)
+    assert not (tmp_path / "0_rep0.log").exists(), "no log for a clean record"
+
+
+def test_same_seed_same_record(straight_route, tmp_path):
+    def strip(r):
+        extras = {k: v for k, v in r.extras.items() if not k.startswith("wall_")}
+        return dataclasses.replace(r, duration_system_s=0.0, extras=extras)
+
+    a = _run(straight_route, "Straight", tmp_path / "a")
+    b = _run(straight_route, "Straight", tmp_path / "b")
+    assert strip(a) == strip(b)
+
+
+@pytest.mark.parametrize("agent, status, message", [
+    ("RaiseInSetup", RouteStatus.AGENT_SETUP_FAILED, "RuntimeError: cannot load weights"),
+    ("BadSensors", RouteStatus.AGENT_SETUP_FAILED, "unknown type 'sensor.camera.xray'"),
+    ("RaiseInRunStep", RouteStatus.AGENT_CRASHED, "ValueError: planner exploded"),
+    ("NaNControl", RouteStatus.AGENT_CRASHED, "steer=nan is not finite"),
+    ("OutOfRange", RouteStatus.AGENT_CRASHED, "throttle=1.5 is outside [0.0, 1.0]"),
+    ("NotAControl", RouteStatus.AGENT_CRASHED, "must be a VehicleControl, got tuple"),
+    ("NoSuchAgent", RouteStatus.AGENT_SETUP_FAILED, "has no class 'NoSuchAgent'"),
+])
+def test_agent_faults_become_records(straight_route, tmp_path, agent, status, message):
+    r = _run(straight_route, agent, tmp_path)
+    assert r.status is status
+    assert message in r.extras["failure"]
+    assert message in _log(tmp_path)
+    if agent == "RaiseInRunStep":
+        assert "Traceback" in _log(tmp_path) and "fault_agents.py" in _log(tmp_path)
+        assert r.duration_game_s == pytest.approx(1.0)
+
+
+def test_hanging_run_step_times_out(straight_route, tmp_path):
+    start = time.monotonic()
+    r = _run(straight_route, "HangInRunStep", tmp_path, step_timeout_s=0.5)
+    assert time.monotonic() - start < 20.0
+    assert r.status is RouteStatus.AGENT_TIMED_OUT
+    assert "exceeded 0.5 s" in r.extras["failure"]
+    assert r.duration_game_s == pytest.approx(0.5)
+
+
+def test_sensor_agent_gets_its_sensors_and_the_plan(straight_route, tmp_path):
+    r = _run(straight_route, "SpeedReader", tmp_path)
+    assert r.status is RouteStatus.COMPLETED, r.extras.get("failure")
