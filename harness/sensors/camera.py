@@ -126,7 +126,8 @@ class CameraModel:
         tg = t[self.ground_idx]
         self.ground_inv = (1.0 / tg).astype(np.float32)
         self.ground_xy = (self.pos_ego[None, :2] + tg[:, None] * self.rays_ego[self.ground_idx, :2])
-        self._mask = np.zeros((h, w), np.uint8)
+        self._mask = np.zeros((h, w), np.uint8)  # per-face coverage, cleared after use
+        self._tmp = np.zeros((h, w), np.float32)
 
     # -- faces -------------------------------------------------------------
     def faces(self, scene: Scene) -> tuple[Faces, np.ndarray]:
@@ -274,12 +275,18 @@ class CameraModel:
         y1 = np.minimum(self.height, np.ceil(v.max(1) + 0.5)).astype(int).tolist()
         ok = (np.abs(d) > 1e-9).tolist()
         clip_l = clip.tolist()
-        uv = np.stack([u - 0.5, v - 0.5], -1) * (1 << SHIFT)
+        lim = float(1 << 27)  # keep fixed-point coordinates inside int32
+        pts_all = np.round(np.clip(np.stack([u - 0.5, v - 0.5], -1) * (1 << SHIFT), -lim, lim))
+        pts_all = pts_all.astype(np.int32)
+        au = (a[:, None] * self.uc[None, :]).astype(np.float32)  # (F, W) inverse-depth terms
+        bv = (b[:, None] * self.vc[None, :] + c0[:, None]).astype(np.float32)  # (F, H)
+        mask_full, tmp_full = self._mask, self._tmp
+        counts = faces.count.tolist()
         for i in range(nf):
             if not ok[i]:
                 continue  # degenerate or seen edge-on
             if clip_l[i]:
-                q = clip_near(p[i, : faces.count[i]], NEAR_M)
+                q = clip_near(p[i, : counts[i]], NEAR_M)
                 if len(q) < 3:
                     continue
                 qu = f * q[:, 0] / q[:, 2] + cx
@@ -288,22 +295,22 @@ class CameraModel:
                 xb = min(self.width, int(math.ceil(qu.max() + 0.5)))
                 ya = max(0, int(math.floor(qv.min() - 0.5)))
                 yb = min(self.height, int(math.ceil(qv.max() + 0.5)))
-                pts = np.stack([qu - 0.5, qv - 0.5], 1) * (1 << SHIFT)
+                pts = np.round(np.clip(np.stack([qu - 0.5, qv - 0.5], 1) * (1 << SHIFT),
+                                       -lim, lim)).astype(np.int32)
             else:
                 xa, xb, ya, yb = x0[i], x1[i], y0[i], y1[i]
-                pts = uv[i, : faces.count[i]]
+                pts = pts_all[i, : counts[i]]
             if xb <= xa or yb <= ya:
                 continue
-            mask = self._mask[: yb - ya, : xb - xa]
-            mask[:] = 0
-            off = np.array([xa << SHIFT, ya << SHIFT], float)
-            cv2.fillConvexPoly(mask, np.round(pts - off).astype(np.int32), 1, cv2.LINE_8, SHIFT)
-            zi = (a[i] * self.uc[xa:xb])[None, :] + (b[i] * self.vc[ya:yb] + c0[i])[:, None]
+            cv2.fillConvexPoly(mask_full, pts, 1, cv2.LINE_8, SHIFT)
+            m = mask_full[ya:yb, xa:xb].view(bool)
+            zi = tmp_full[ya:yb, xa:xb]
+            np.add(au[i, xa:xb][None, :], bv[i, ya:yb][:, None], out=zi)
             zr = inv2[ya:yb, xa:xb]
-            m = mask.view(bool)
             np.logical_and(m, zi > zr, out=m)
             np.copyto(zr, zi, where=m)
             np.copyto(face2[ya:yb, xa:xb], i, where=m)
+            mask_full[ya:yb, xa:xb] = 0
 
     # -- outputs -----------------------------------------------------------
     def semantic(self, r: Raster) -> np.ndarray:

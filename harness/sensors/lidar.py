@@ -70,6 +70,19 @@ class LidarModel:
                 np.full(p.channels, np.inf)
         rg[rg / self.cos_e > p.range] = np.inf
         self.ground_r = rg  # (C,) horizontal range of the ground return
+        nc = p.channels
+        ca, sa = np.cos(self.az), np.sin(self.az)
+        # unit ray directions, flat over (column, channel): (K*C, 3) float32
+        self.dirs = np.stack([(ca[:, None] * self.cos_e[None, :]).ravel(),
+                              (sa[:, None] * self.cos_e[None, :]).ravel(),
+                              np.tile(np.sin(self.elev), self.n_cols)], 1).astype(np.float32)
+        self.best0 = np.tile(rg, self.n_cols).astype(np.float32)  # (K*C,) ground ranges
+        self.inv_cos = np.tile(1.0 / self.cos_e, self.n_cols).astype(np.float32)
+        g = np.flatnonzero(np.isfinite(self.best0))
+        self.g_idx = g
+        self.g_x = (np.repeat(ca, nc)[g] * self.best0[g]).astype(np.float64)
+        self.g_y = (np.repeat(sa, nc)[g] * self.best0[g]).astype(np.float64)
+        self.inv_te = (1.0 / self.tan_e).astype(np.float32)
 
     def _pose(self, scene: Scene) -> tuple[float, float, float]:
         e = scene.ego
@@ -155,57 +168,56 @@ class LidarModel:
         hits = [self._box_hits(scene, sx, sy, psi), self._wall_hits(scene, sx, sy, psi)]
         col, r_in, r_out, z0, z1, sem, refl = (np.concatenate(x) for x in zip(*hits))
         nc = len(self.elev)
-        best = np.broadcast_to(self.ground_r, (self.n_cols, nc)).copy()  # (K, C)
-        label = np.zeros((self.n_cols, nc), np.uint8)
-        reflect = np.zeros((self.n_cols, nc), np.float32)
-        is_obj = np.zeros((self.n_cols, nc), bool)
+        best = self.best0.copy()  # (K*C,) horizontal range of the nearest surface
+        n = best.shape[0]
+        label = np.zeros(n, np.uint8)
+        reflect = np.zeros(n, np.float32)
+        is_obj = np.zeros(n, bool)
         if len(col):
             order = np.argsort(col, kind="stable")
-            col, r_in, r_out, z0, z1 = col[order], r_in[order], r_out[order], z0[order], z1[order]
-            sem, refl = sem[order], refl[order]
-            inv_te = 1.0 / self.tan_e[None, :]
-            za, zb = (z0 - self.h)[:, None] * inv_te, (z1 - self.h)[:, None] * inv_te
-            ra = np.maximum(np.maximum(r_in[:, None], np.minimum(za, zb)), 0.0)
-            rb = np.minimum(r_out[:, None], np.maximum(za, zb))
-            r = np.where(ra <= rb, ra, np.inf)  # (P, C)
+            col = col[order]
+            za = ((z0[order] - self.h).astype(np.float32))[:, None] * self.inv_te
+            zb = ((z1[order] - self.h).astype(np.float32))[:, None] * self.inv_te
+            lo = np.maximum(np.minimum(za, zb), r_in[order].astype(np.float32)[:, None])
+            np.maximum(lo, 0.0, out=lo)
+            hi = np.minimum(np.maximum(za, zb), r_out[order].astype(np.float32)[:, None])
+            r = np.where(lo <= hi, lo, np.float32(np.inf))  # (P, C)
             starts = np.flatnonzero(np.r_[True, col[1:] != col[:-1]])
-            ucol = col[starts]
             rmin = np.minimum.reduceat(r, starts, axis=0)  # (U, C)
-            wins = rmin < best[ucol]
-            best[ucol] = np.where(wins, rmin, best[ucol])
+            flat = (col[starts] * nc)[:, None] + np.arange(nc)
+            wins = rmin < best[flat]
+            best[flat[wins]] = rmin[wins]
             group = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(col)]))
             pw, cw = np.nonzero((r == rmin[group]) & wins[group])
-            label[col[pw], cw] = sem[pw]
-            reflect[col[pw], cw] = refl[pw]
-            is_obj[col[pw], cw] = True
-        dist = best / self.cos_e[None, :]
-        valid = dist <= self.params.range
-        kk, cc = np.nonzero(valid & ~is_obj)  # ground returns
-        if len(kk):
-            rr = best[kk, cc]
-            a = psi - self.az[kk]  # world azimuth of the ray (sensor y is to the right)
-            mat = scene.ground.lookup(sx + rr * np.cos(a), sy + rr * np.sin(a))
-            label[kk, cc] = MATERIAL_SEMANTIC[mat]
-            reflect[kk, cc] = MATERIAL_REFLECTIVITY[mat]
-        return self._emit(dist, valid, label, reflect, look, rng)
+            fi = col[pw] * nc + cw
+            label[fi] = sem[order][pw]
+            reflect[fi] = refl[order][pw]
+            is_obj[fi] = True
+        gsel = ~is_obj[self.g_idx]
+        gi = self.g_idx[gsel]
+        if len(gi):
+            cf, sf = math.cos(psi), math.sin(psi)
+            gx, gy = self.g_x[gsel], self.g_y[gsel]  # sensor frame, y right
+            mat = scene.ground.lookup(sx + cf * gx + sf * gy, sy + sf * gx - cf * gy)
+            label[gi] = MATERIAL_SEMANTIC[mat]
+            reflect[gi] = MATERIAL_REFLECTIVITY[mat]
+        dist = best * self.inv_cos
+        idx = np.flatnonzero(dist <= self.params.range)
+        return self._emit(idx, dist[idx], label, reflect, look, rng)
 
-    def _emit(self, dist: np.ndarray, valid: np.ndarray, label: np.ndarray, reflect: np.ndarray,
+    def _emit(self, idx: np.ndarray, d: np.ndarray, label: np.ndarray, reflect: np.ndarray,
               look: Look | None, rng: np.random.Generator | None) -> LidarSweep:
-        kk, cc = np.nonzero(valid)
-        d = dist[kk, cc]
         p = self.params
         drop = p.dropoff_general_rate + (look.lidar_dropout if look else 0.0)
         sigma = p.noise_stddev + (look.lidar_noise_m if look else 0.0)
         if (drop > 0 or sigma > 0) and rng is None:
             rng = np.random.default_rng(0)
         if sigma > 0:
-            d = np.maximum(d + rng.normal(0.0, sigma, d.shape), 0.0)
-        keep = rng.random(d.shape) >= drop if drop > 0 else np.ones(d.shape, bool)
-        kk, cc, d = kk[keep], cc[keep], d[keep]
-        ce, se = self.cos_e[cc], np.sin(self.elev[cc])
+            d = np.maximum(d + rng.normal(0.0, sigma, d.shape).astype(np.float32), 0.0)
+        if drop > 0:
+            keep = rng.random(d.shape) >= drop
+            idx, d = idx[keep], d[keep]
         pts = np.empty((len(d), 4), np.float32)
-        pts[:, 0] = d * ce * np.cos(self.az[kk])
-        pts[:, 1] = d * ce * np.sin(self.az[kk])
-        pts[:, 2] = d * se
-        pts[:, 3] = reflect[kk, cc] * np.exp(-p.atmosphere_attenuation_rate * d)
-        return LidarSweep(pts, label[kk, cc])
+        pts[:, :3] = self.dirs[idx] * d[:, None]
+        pts[:, 3] = reflect[idx] * np.exp(np.float32(-p.atmosphere_attenuation_rate) * d)
+        return LidarSweep(pts, label[idx])

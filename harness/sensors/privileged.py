@@ -170,7 +170,13 @@ def _chain(town_map: Any, ego: EgoState, lane: LaneIndex, route: DenseRoute | No
 def hazard_ahead(state: WorldState, town_map: Any, route: DenseRoute | None = None,
                  lookahead: float = 50.0) -> Hazard | None:
     """The first traffic light or stop sign whose stop line lies on the ego's lane
-    or the lanes after it, between 0.5 m behind and ``lookahead`` m ahead."""
+    or the lanes after it, between 0.5 m behind and ``lookahead`` m ahead.
+
+    Needs the TownMap lane API (``lane``, ``lane_at``, ``successors``,
+    ``control_for_lane``); a map without lanes (a synthetic scene) has no hazard.
+    """
+    if not hasattr(town_map, "control_for_lane"):
+        return None
     ls = _lane_s(town_map, state.ego)
     if ls is None:
         return None
