@@ -128,7 +128,7 @@ class LateralController:
         if speed < self.config.min_speed:
             angle = 0.0
         out = self.pid.step(math.degrees(angle) / 90.0) * self.config.damping
-        return float(np.clip(out, -1.0, 1.0))
+        return _clip(out, -1.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -179,8 +179,13 @@ class LongitudinalController:
             self.pid.reset()
             if c.brake_gain is None:
                 return 0.0, 1.0
-            brake = float(np.clip(c.brake_gain * (speed - target), c.min_brake, 1.0))
+            brake = _clip(c.brake_gain * (speed - target), c.min_brake, 1.0)
             return 0.0, brake
-        delta = float(np.clip(target - speed, 0.0, c.clip_delta))
-        throttle = float(np.clip(self.pid.step(delta), 0.0, c.max_throttle))
+        delta = _clip(target - speed, 0.0, c.clip_delta)
+        throttle = _clip(self.pid.step(delta), 0.0, c.max_throttle)
         return throttle, 0.0
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    """Scalar clip (numpy's is slow on Python floats)."""
+    return float(min(max(x, lo), hi))

@@ -76,6 +76,7 @@ class DetourPlanner:
         c, g, ego = self.config, self.geometry, scene.ego
         static = (actors.cls == ActorClass.PARKED) | (
             (actors.still_for >= c.detour_still_time) & (actors.cls != ActorClass.PEDESTRIAN))
+        static &= np.hypot(actors.x - ego.x, actors.y - ego.y) <= c.detour_range + ego.length + 8
         idx = np.nonzero(static)[0]
         if idx.size == 0:
             return None
@@ -133,7 +134,7 @@ class DetourPlanner:
 
     def _offset(self, scene, s_ego, s_rear, s_front, offset) -> LateralOffset | None:
         c, ego = self.config, scene.ego
-        ramp = float(np.clip(c.detour_ramp_gain * ego.speed + 6.0, 8.0, c.detour_ramp_max))
+        ramp = min(max(c.detour_ramp_gain * ego.speed + 6.0, 8.0), c.detour_ramp_max)
         # The shift must be ~90 % done (smoothstep 0.8 of the ramp) when the
         # ego's front reaches the obstacle's rear.
         s_reach = s_rear - 0.5 * ego.length - 0.5

@@ -45,6 +45,7 @@ class Reason(enum.Enum):
     OBSTACLE = "obstacle"  # an actor in the route corridor ahead
     PEDESTRIAN = "pedestrian"  # a pedestrian in the corridor ahead
     FORECAST = "forecast"  # predicted box overlap (expert)
+    DETOUR = "detour"  # speed cap on a detour
     ROUTE_END = "route_end"
 
 
@@ -71,6 +72,8 @@ class PlannerConfig:
         corridor_margin: lateral margin of the route corridor, each side.
         corridor_min, corridor_time: corridor length ahead of the front bumper,
             ``max(min, v time + v^2 / (2 comfort_decel))``.
+        corridor_crossers: brake for vehicles crossing the corridor (more than 60 deg
+            to the path, moving); the expert leaves them to its forecast.
         follow_gap, follow_headway: standstill gap and time headway behind a
             leader (bumper to bumper).
         pedestrian_gap: standstill gap before a pedestrian.
@@ -81,6 +84,8 @@ class PlannerConfig:
         forecast_margin: lateral margin added to the ego box in the forecast.
         forecast_length_margin: added to the ego box length (front).
         conflict_margin: the ego centre stops this far before a predicted conflict.
+        start_gate_speed, start_gate_distance: below this speed, a predicted conflict
+            closer than this distance holds the ego (it does not set off towards it).
         junction_lookahead: forecast with the junction horizon when a junction
             segment of the route starts within this distance.
         creep_after, creep_time, creep_speed: when stopped this long by
@@ -116,6 +121,7 @@ class PlannerConfig:
     corridor_margin: float = 0.3
     corridor_min: float = 8.0
     corridor_time: float = 1.5
+    corridor_crossers: bool = False
     follow_gap: float = 3.0
     follow_headway: float = 0.8
     pedestrian_gap: float = 4.0
@@ -126,6 +132,8 @@ class PlannerConfig:
     forecast_margin: float = 0.25
     forecast_length_margin: float = 0.5
     conflict_margin: float = 2.0
+    start_gate_speed: float = 2.0
+    start_gate_distance: float = 12.0
     junction_lookahead: float = 15.0
     creep_after: float = 20.0
     creep_time: float = 2.0
@@ -145,7 +153,7 @@ class PlannerConfig:
 
 EXPERT = PlannerConfig()
 """The expert: forecasts, detours."""
-RULE_BASED = PlannerConfig(use_forecast=False, detour_free_opposite=60.0)
+RULE_BASED = PlannerConfig(use_forecast=False, corridor_crossers=True, detour_free_opposite=60.0)
 """PlanT-style rule-based baseline: current corridor overlap only."""
 
 
@@ -222,9 +230,8 @@ class Planner:
             raise RuntimeError("Planner.plan called before reset(route)")
         c, g, ego = self.config, self.geometry, scene.ego
         s_ego = self.tracker.update(np.array([ego.x, ego.y]))
-        actors = self.history.update(scene)
-        near = actors.within(ego.x, ego.y, c.detection_radius)
-        wide = actors.within(ego.x, ego.y, c.detour_scan_radius)
+        wide = self.history.update(scene, c.detour_scan_radius)
+        near = wide.within(ego.x, ego.y, c.detection_radius)
         self.offset = self.detour.update(scene, s_ego, wide, self.offset)
         cons = _Constraints()
         v_free = self._free_speed(scene, s_ego, cons)
@@ -232,7 +239,7 @@ class Planner:
         static_stop = cons.distance
         self._corridor(scene, s_ego, near, cons)
         if self.offset is not None:
-            cons.add_speed(c.detour_speed, cons.reason)
+            cons.add_speed(c.detour_speed, Reason.DETOUR)
         in_creep = scene.t < self._creep_until
         self.conflict = None
         if c.use_forecast and not in_creep:
@@ -301,6 +308,11 @@ class Planner:
         v = ego.speed
         look = max(c.corridor_min, v * c.corridor_time + v * v / (2 * c.comfort_decel))
         look += c.follow_gap + c.follow_headway * v
+        reach = look + ego.length + 4.0
+        close = np.hypot(actors.x - ego.x, actors.y - ego.y) <= reach
+        if not close.any():
+            return
+        actors = actors.take(np.flatnonzero(close))
         step = 1.0
         ds = np.arange(step, look + step, step)  # front-bumper distances ahead
         px, py, pyaw = path_poses(self.geometry, s_ego + 0.5 * ego.length + ds - 0.5 * step,
@@ -310,6 +322,9 @@ class Planner:
         rows = np.nonzero(hit.any(axis=1))[0]
         for i in rows:
             k = int(np.argmax(hit[i]))
+            if not c.corridor_crossers and actors.speed[i] > 1.0 and actors.cls[i] != \
+                    ActorClass.PEDESTRIAN and abs(math.cos(actors.yaw[i] - pyaw[k])) < 0.5:
+                continue  # a vehicle crossing the path: the forecast decides
             free = float(ds[k] - step)  # bumper distance to the actor's box
             if actors.cls[i] == ActorClass.PEDESTRIAN:
                 cons.add_stop(free - c.pedestrian_gap, 0.0, c.comfort_decel, Reason.PEDESTRIAN,
@@ -335,6 +350,11 @@ class Planner:
         same_dir = np.cos(actors.yaw - ego.yaw) > 0.5
         keep = ~((rel_x < -0.5 * ego.length) & same_dir) & (actors.cls != ActorClass.PARKED)
         keep &= ~((actors.speed < 0.05) & (actors.cls != ActorClass.PEDESTRIAN))
+        # Only actors that can reach the ego's rollout within the horizon.
+        horizon_max = max(c.horizon_junction, c.horizon_road)
+        reach = (actors.speed * horizon_max + max(v_plan, ego.speed) * horizon_max
+                 + ego.length + 6.0)
+        keep &= np.hypot(actors.x - ego.x, actors.y - ego.y) <= reach
         idx = np.nonzero(keep)[0]
         if idx.size == 0:
             return
@@ -358,13 +378,17 @@ class Planner:
         f = forecast_bicycle(a.x, a.y, a.yaw, a.speed, kappa, a.accel, c.forecast_dt, steps)
         fb = boxes(f.x, f.y, f.yaw, a.length[:, None], a.width[:, None])  # (N, T, 5)
         hit = boxes_overlap(ego_boxes[None], fb)  # (N, T)
+        # Current overlap (t = 0) counts as a conflict at the first step.
+        hit[:, 0] |= boxes_overlap(ego_boxes[None, 0], a.boxes())
         if not hit.any():
             return
         k = int(np.argmax(hit.any(axis=0)))  # first conflicting step
         who = int(a.id[int(np.argmax(hit[:, k]))])
         self.conflict = (who, float(k + 1) * c.forecast_dt, float(s_roll[k]))
-        cons.add_stop(float(s_roll[k]) - c.conflict_margin, 0.0, c.comfort_decel,
-                      Reason.FORECAST, who)
+        d = float(s_roll[k]) - c.conflict_margin
+        if ego.speed < c.start_gate_speed and d < c.start_gate_distance:
+            d = 0.0  # do not set off towards a conflict close ahead
+        cons.add_stop(d, 0.0, c.comfort_decel, Reason.FORECAST, who)
 
     def _update_creep(self, scene: Scene, forecast_binding: bool) -> None:
         c = self.config
@@ -380,7 +404,7 @@ class Planner:
 
     def _aim(self, s_ego: float, speed: float) -> np.ndarray:
         c = self.config
-        look = float(np.clip(c.aim_base + c.aim_gain * speed, c.aim_base, c.aim_max))
+        look = min(max(c.aim_base + c.aim_gain * speed, c.aim_base), c.aim_max)
         x, y, _ = path_poses(self.geometry, np.array([s_ego + look]), self.offset)
         return np.array([float(x[0]), float(y[0])])
 

@@ -92,8 +92,8 @@ class RouteGeometry:
         point, the signed lateral offset (left > 0) and the distance, m.
         """
         xy = np.asarray(xy, float).reshape(-1, 2)
-        lo = int(np.clip(lo, 0, len(self.s) - 2))
-        hi = int(np.clip(hi, lo + 1, len(self.s) - 1))
+        lo = min(max(int(lo), 0), len(self.s) - 2)
+        hi = min(max(int(hi), lo + 1), len(self.s) - 1)
         a = self.points[lo:hi]  # (K, 2)
         d = self.points[lo + 1:hi + 1] - a
         seg2 = np.maximum((d**2).sum(-1), 1e-12)  # (K,)

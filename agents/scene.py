@@ -137,12 +137,20 @@ class ActorHistory:
         self._accel = np.zeros(0)
         self._still = np.zeros(0)
 
-    def update(self, scene: Scene) -> Actors:
-        """Read ``scene.objects`` and return them with rates estimated."""
+    def update(self, scene: Scene, radius: float | None = None) -> Actors:
+        """Read ``scene.objects`` (only those within ``radius`` m of the ego, if
+        given) and return them with rates estimated. An actor that leaves the
+        radius is forgotten (its rates restart from 0 when it comes back)."""
         o = scene.objects
         ids = np.asarray(o.ids if hasattr(o, "ids") else o.id, np.int64)
-        yaw = np.asarray(o.yaw, float)
-        speed = np.asarray(o.speed, float)
+        x, y = np.asarray(o.x, float), np.asarray(o.y, float)
+        sel = slice(None)
+        if radius is not None:
+            sel = np.flatnonzero((np.abs(x - scene.ego.x) <= radius)
+                                 & (np.abs(y - scene.ego.y) <= radius))
+        ids, x, y = ids[sel], x[sel], y[sel]
+        yaw = np.asarray(o.yaw, float)[sel]
+        speed = np.asarray(o.speed, float)[sel]
         n = ids.shape[0]
         yaw_rate, accel, still = np.zeros(n), np.zeros(n), np.zeros(n)
         dt = scene.t - self._t if self._t is not None else 0.0
@@ -158,17 +166,18 @@ class ActorHistory:
             still[known] = self._still[j]
         moving = speed >= 0.1
         still = np.where(moving, 0.0, still + max(dt, 0.0))
-        cls = np.asarray(o.cls, int)
+        cls = np.asarray(o.cls, int)[sel]
         if hasattr(o, "vx") and hasattr(o, "vy"):
             # Pedestrians: move along their velocity, whatever their box yaw.
             walk = (cls == ActorClass.PEDESTRIAN) & moving
-            yaw = np.where(walk, np.arctan2(np.asarray(o.vy, float), np.asarray(o.vx, float)),
-                           yaw)
+            if walk.any():
+                vx, vy = np.asarray(o.vx, float)[sel], np.asarray(o.vy, float)[sel]
+                yaw = np.where(walk, np.arctan2(vy, vx), yaw)
         self._t, self._ids, self._yaw, self._speed = scene.t, ids, yaw, speed
         self._accel, self._still = accel, still
-        return Actors(id=ids, cls=cls, x=np.asarray(o.x, float),
-                      y=np.asarray(o.y, float), yaw=yaw, speed=speed,
-                      length=np.asarray(o.length, float), width=np.asarray(o.width, float),
+        return Actors(id=ids, cls=cls, x=x, y=y, yaw=yaw, speed=speed,
+                      length=np.asarray(o.length, float)[sel],
+                      width=np.asarray(o.width, float)[sel],
                       yaw_rate=yaw_rate, accel=np.clip(accel, -8.0, 4.0), still_for=still)
 
 
