@@ -56,6 +56,10 @@ class JunctionSpec:
             has a stop sign (two-way stop); ignored otherwise.
         min_radius: smallest right-turn radius on a lane centre, m.
         crosswalks: paint crosswalks on arms whose road has sidewalks.
+        max_turn_deg: movements turning more than this are not built (highway
+            merges/diverges use 60, so no movement crosses the median).
+        ring_radius: > 0 makes this a roundabout with a one-lane ring of that
+            centre-line radius, m (see :mod:`harness.world.towns.roundabout`).
     """
 
     name: str
@@ -64,6 +68,8 @@ class JunctionSpec:
     stop_arms: tuple[str, ...] = ()
     min_radius: float = 6.5
     crosswalks: bool = True
+    max_turn_deg: float = 180.0
+    ring_radius: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -216,6 +222,12 @@ class NetworkBuilder:
         js = self.jspecs[jname]
         if len(arms) == 1:
             raise ValueError(f"junction {jname} has a single road (dead end)")
+        if js.ring_radius > 0:
+            from harness.world.towns.roundabout import ring_mouth
+
+            for a in arms:
+                a.d = ring_mouth(js, a)
+            return
         outer = max(a.lane_offset(max(a.n_in, a.n_out) - 1) for a in arms)
         d_uniform = max(js.min_radius + outer, max(max(a.hw_left, a.hw_right) for a in arms) + 1.0)
         for a in arms:
@@ -290,29 +302,56 @@ class NetworkBuilder:
             arm_a.in_lanes = [ln[-1] for ln in lanes]
 
     # -- connectors ----------------------------------------------------------------------
-    def _movements(self, arms: list[Arm], a: Arm) -> list[tuple[Arm, RoadOption]]:
-        """Exits reachable from approach ``a`` with their turn class."""
-        cands = [(b, wrap_angle(b.yaw - (a.yaw + math.pi))) for b in arms
-                 if b is not a and b.n_out > 0]
-        if not cands:
-            return []
-        straight = [c for c in cands if abs(c[1]) < math.radians(30)]
-        main = min(straight, key=lambda c: abs(c[1]))[0] if straight else None
+    def _movements(self, jname: str) -> list[tuple[Arm, Arm, RoadOption]]:
+        """(approach, exit, lane mapping class) of every movement of a junction.
+
+        The exit with the smallest heading change under 30 deg is an approach's
+        STRAIGHT; other exits map by the sign of the turn. An approach whose
+        straight exit is the straight exit of a better-aligned approach is a
+        merging feeder (an on-ramp) and maps by its sign too, onto the outer
+        (or inner) lane.
+        """
+        arms = self.arms[jname]
+        limit = math.radians(self.jspecs[jname].max_turn_deg)
+        turns = {}
+        for a in arms:
+            if a.n_in == 0:
+                continue
+            for b in arms:
+                if b is not a and b.n_out > 0:
+                    dth = wrap_angle(b.yaw - (a.yaw + math.pi))
+                    if abs(dth) <= limit:
+                        turns[(id(a), id(b))] = (a, b, dth)
+        main_of_app = {}
+        for (ia, _), (_a, b, dth) in turns.items():
+            if abs(dth) < math.radians(30):
+                cur = main_of_app.get(ia)
+                if cur is None or abs(dth) < abs(cur[1]):
+                    main_of_app[ia] = (b, dth)
+        best_feeder = {}
+        for ia, (b, dth) in main_of_app.items():
+            cur = best_feeder.get(id(b))
+            if cur is None or abs(dth) < cur[1]:
+                best_feeder[id(b)] = (ia, abs(dth))
         out = []
-        for b, dth in cands:
-            if b is main:
-                out.append((b, RoadOption.STRAIGHT))
+        for (ia, ib), (a, b, dth) in turns.items():
+            main = main_of_app.get(ia)
+            if main is not None and main[0] is b and best_feeder[ib][0] == ia:
+                out.append((a, b, RoadOption.STRAIGHT))
             else:
-                out.append((b, RoadOption.LEFT if dth > 0 else RoadOption.RIGHT))
+                out.append((a, b, RoadOption.LEFT if dth > 0 else RoadOption.RIGHT))
         return out
 
-    def _connect(self, jname: str, a: Arm, b: Arm, option: RoadOption) -> None:
+    def _connect(self, jname: str, a: Arm, b: Arm, option: RoadOption,
+                 turn_lanes: list[int]) -> None:
+        """Connectors of one movement; ``turn_lanes``: the approach lanes that
+        take it (for LEFT / RIGHT; STRAIGHT uses every lane)."""
         if option == RoadOption.STRAIGHT:
             pairs = [(i, min(i, b.n_out - 1)) for i in range(a.n_in)]
-        elif option == RoadOption.LEFT:
-            pairs = [(0, 0)]
-        else:
-            pairs = [(a.n_in - 1, b.n_out - 1)]
+        elif option == RoadOption.LEFT:  # inner lanes to inner lanes
+            pairs = [(i, min(k, b.n_out - 1)) for k, i in enumerate(turn_lanes)]
+        else:  # outer lanes to outer lanes
+            pairs = [(i, max(b.n_out - 1 - k, 0)) for k, i in enumerate(reversed(turn_lanes))]
         c = np.array(self.jspecs[jname].xy, float)
         speed = min(a.road.speed, b.road.speed)
         width = min(a.road.lane_width, b.road.lane_width)
@@ -335,12 +374,27 @@ class NetworkBuilder:
         self._make_arms()
         for r in self.roads:
             self._lay_road(r)
-        for jname, arms in self.arms.items():
-            for a in arms:
-                if a.n_in == 0:
-                    continue
-                for b, option in self._movements(arms, a):
-                    self._connect(jname, a, b, option)
+        for jname in self.arms:
+            if self.jspecs[jname].ring_radius > 0:
+                from harness.world.towns.roundabout import build_ring
+
+                build_ring(self, jname)
+                continue
+            moves = self._movements(jname)
+            for a in self.arms[jname]:
+                mine = [(b, o) for x, b, o in moves if x is a]
+                opts = {o for _, o in mine}
+                n = a.n_in
+                if RoadOption.STRAIGHT in opts or len(opts) < 2:
+                    lanes = {RoadOption.LEFT: [0], RoadOption.RIGHT: [n - 1]}
+                    if len(opts) == 1 and RoadOption.STRAIGHT not in opts:
+                        lanes = {o: list(range(n)) for o in opts}
+                else:  # a T stem: the inner half turns left, the outer half right
+                    half = (n + 1) // 2
+                    lanes = {RoadOption.LEFT: list(range(half)),
+                             RoadOption.RIGHT: list(range(half, n)) or [n - 1]}
+                for b, o in mine:
+                    self._connect(jname, a, b, o, lanes.get(o, []))
         return self
 
     def curb_corner(self, jname: str, k: int, in_k: float, in_j: float):
@@ -361,6 +415,10 @@ class NetworkBuilder:
     def junction_polygon(self, jname: str) -> np.ndarray:
         """(K', 2) CCW polygon of the junction box: each arm's mouth (the two
         curb points at distance ``d``) and the curb corner between arms."""
+        if self.jspecs[jname].ring_radius > 0:
+            from harness.world.towns.roundabout import ring_polygon
+
+            return ring_polygon(self, jname)
         c = np.array(self.jspecs[jname].xy, float)
         arms = self.arms[jname]
         pts = []

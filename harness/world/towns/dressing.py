@@ -54,10 +54,13 @@ def _corner_bands(nb: NetworkBuilder, jname: str, band) -> list[np.ndarray]:
             continue
         ba = ba or bb
         bb = bb or ba
+        gap = (b.yaw - a.yaw) % (2 * math.pi)
         inner = nb.curb_corner(jname, k, ba[0], bb[0])
         outer = nb.curb_corner(jname, k, ba[1], bb[1])
-        if inner is None or outer is None:
-            ta = tb = 0.0
+        if gap >= math.radians(170):
+            ta = tb = 0.0  # straight curb between the two mouths: aprons only
+        elif inner is None or outer is None or inner[1] > a.d + 8.0 or inner[2] > b.d + 8.0:
+            continue  # wide corner: the curb runs mouth to mouth, bands start there
         else:
             ta, tb = inner[1], inner[2]
             qa = c + a.n * ba[1] + a.u * ta
@@ -103,7 +106,14 @@ def build_areas(nb: NetworkBuilder, furn: Furniture):
                                              hw + r.sidewalk + r.verge)))
     for j in furn.junctions:
         road.append(Area(j.polygon))
-    for jname in nb.jspecs:
+    for jname, js in nb.jspecs.items():
+        if js.ring_radius > 0:
+            from harness.world.towns.roundabout import ring_areas
+
+            ring_side, ring_un = ring_areas(nb, jname)
+            side.extend(ring_side)
+            verge.extend(ring_un)
+            continue
         side.extend(Area(p, SIDEWALK_HEIGHT) for p in _corner_bands(nb, jname, _sidewalk_band))
         verge.extend(Area(p) for p in _corner_bands(nb, jname, _verge_band))
     return tuple(road), tuple(side), tuple(verge)

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from harness.world.geometry import point_in_polygon
 from harness.world.layout import (
     Crosswalk,
     Junction,
@@ -51,10 +52,27 @@ class Furniture:
     control: dict[LaneIndex, TrafficLight | StopSign]
 
 
+def _neighbours(nb: NetworkBuilder, arm: Arm) -> tuple[Arm, Arm]:
+    arms = nb.arms[arm.junction]
+    k = arms.index(arm)
+    return arms[k - 1], arms[(k + 1) % len(arms)]
+
+
 def has_crosswalk(nb: NetworkBuilder, arm: Arm) -> bool:
-    """Whether arm gets a crosswalk (junction allows it, road has sidewalks)."""
-    return nb.jspecs[arm.junction].crosswalks and arm.road.sidewalk > 0 and len(
-        nb.arms[arm.junction]) > 2
+    """Whether an arm gets a crosswalk: the junction allows them, it has 3+ arms,
+    and the arm's road has sidewalks, or both neighbouring arms do (a ramp or a
+    country road entering a town junction)."""
+    if not nb.jspecs[arm.junction].crosswalks or len(nb.arms[arm.junction]) < 3:
+        return False
+    prev, nxt = _neighbours(nb, arm)
+    return arm.road.sidewalk > 0 or (prev.road.sidewalk > 0 and nxt.road.sidewalk > 0)
+
+
+def walk_width(nb: NetworkBuilder, arm: Arm) -> float:
+    """Sidewalk width at the ends of an arm's crosswalk, m."""
+    if arm.road.sidewalk > 0:
+        return arm.road.sidewalk
+    return max(a.road.sidewalk for a in _neighbours(nb, arm))
 
 
 def _groups(arms: list[Arm]) -> dict[int, int]:
@@ -76,6 +94,18 @@ def _groups(arms: list[Arm]) -> dict[int, int]:
             pairs.append([i])
     pairs.sort(key=lambda g: (-max(abs(math.sin(arms[k].yaw)) for k in g), g[0]))
     return {k: gi for gi, g in enumerate(pairs) for k in g}
+
+
+def _clear(nb: NetworkBuilder, pos: np.ndarray) -> bool:
+    """Whether ``pos`` is off every road's carriageway (a pole may stand there)."""
+    for arms in nb.arms.values():
+        for a in arms:
+            c = np.array(nb.jspecs[a.junction].xy, float)
+            rel = pos - c
+            along, lat = float(rel @ a.u), float(rel @ a.n)
+            if 0.0 <= along <= a.d + 30.0 and -a.hw_right - 0.5 <= lat <= a.hw_left + 0.5:
+                return False
+    return True
 
 
 def _stop_lines(nb: NetworkBuilder, arm: Arm) -> tuple[StopLine, ...]:
@@ -120,7 +150,10 @@ def place_furniture(nb: NetworkBuilder) -> Furniture:
                 continue
             sl = _stop_lines(nb, a)
             if js.control == JunctionControl.SIGNAL:
-                pos = c - a.u * (a.d + 1.0) + a.n * (a.hw_left + 1.5)
+                pos = c - a.u * (a.d + 1.0) + a.n * (a.hw_left + 1.5)  # far side, right
+                if point_in_polygon(pos, junctions[-1].polygon) or not _clear(nb, pos):
+                    gap = CROSSWALK_WIDTH if has_crosswalk(nb, a) else 0.0
+                    pos = c + a.u * (a.d + gap + 2.0) + a.n * (a.hw_left + 1.5)  # near side
                 rec = TrafficLight(len(lights), jid, (float(pos[0]), float(pos[1]), LIGHT_HEIGHT),
                                    a.yaw, sl, groups[k])
                 lights.append(rec)

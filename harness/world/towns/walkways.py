@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from harness.world.towns.builder import NetworkBuilder
-from harness.world.towns.furniture import CROSSWALK_WIDTH, Furniture
+from harness.world.towns.furniture import CROSSWALK_WIDTH, Furniture, walk_width
 from harness.world.towns.paths import offset_path, sample_path
 
 NODE_SPACING = 20.0
@@ -43,6 +43,10 @@ class _Graph:
 
 def _corner_xy(nb: NetworkBuilder, jname: str, k: int) -> np.ndarray:
     """Sidewalk-centre corner point between arm k and arm k+1."""
+    if nb.jspecs[jname].ring_radius > 0:
+        from harness.world.towns.roundabout import ring_corner_xy
+
+        return ring_corner_xy(nb, jname, k)
     arms = nb.arms[jname]
     a, b = arms[k], arms[(k + 1) % len(arms)]
     c = np.array(nb.jspecs[jname].xy, float)
@@ -50,9 +54,11 @@ def _corner_xy(nb: NetworkBuilder, jname: str, k: int) -> np.ndarray:
     sb = b.road.sidewalk if b.road.sidewalk > 0 else a.road.sidewalk
     ma, mb = a.hw_left + sa / 2, b.hw_right + sb / 2
     hit = nb.curb_corner(jname, k, ma, mb)
-    if hit is not None:
+    if hit is not None and hit[1] <= a.d + sa and hit[2] <= b.d + sb:
         return hit[0]
-    return c + 0.5 * (a.n * ma - b.n * mb)
+    if (b.yaw - a.yaw) % (2 * math.pi) >= math.radians(170):
+        return c + 0.5 * (a.n * ma - b.n * mb)
+    return c + 0.5 * (a.u * a.d + a.n * ma + b.u * b.d - b.n * mb)
 
 
 def build_sidewalk_graph(nb: NetworkBuilder, furn: Furniture):
@@ -89,8 +95,9 @@ def build_sidewalk_graph(nb: NetworkBuilder, furn: Furniture):
         a = arms[k]
         c = np.array(nb.jspecs[jname].xy, float)
         mid = c + a.u * (a.d + CROSSWALK_WIDTH / 2)
-        left = g.node(mid + a.n * (a.hw_left + a.road.sidewalk / 2))
-        right = g.node(mid - a.n * (a.hw_right + a.road.sidewalk / 2))
+        sw = walk_width(nb, a)
+        left = g.node(mid + a.n * (a.hw_left + sw / 2))
+        right = g.node(mid - a.n * (a.hw_right + sw / 2))
         g.edge(left, corner(jname, k))
         g.edge(right, corner(jname, k - 1))
         g.edge(left, right, cw_id)
