@@ -7,13 +7,16 @@ Layout of a collection directory::
     DIR/routes/<route>/shard_00000.npz  up to ``frames_per_shard`` frames each
     DIR/routes/<route>/index.csv      that route's rows (the top index is their union)
 
-A shard is an uncompressed ``.npz`` (a zip) with one member per frame and field, named
-``<index:05d>.<field>``, so a loader reads one frame without touching the others:
+A shard is a ``.npz`` (a zip, read by ``np.load``) with one member per frame and field,
+named ``<index:05d>.<field>``, so a loader reads one frame without touching the others:
 
 - ``rgb<k>``: JPEG bytes (cv2, quality ``jpeg_quality``); ``sem<k>``: PNG of the semantic
   ids (lossless); ``bev``: PNG of the three BEV channels packed as bits 0..2 (lossless);
-- ``lidar``: (N, 4) float16, points kept only inside :data:`LIDAR_KEEP` (|x|, |y| <= 70 m,
-  so the float16 step is at most 1/32 m; intensity in [0, 1] to 1/2048);
+  these are stored without zip compression (they are compressed already);
+- ``lidar``: (4, N) float16 (x, y, z, intensity rows), points kept only inside
+  :data:`LIDAR_KEEP` (|x|, |y| <= 70 m, so the float16 step is at most 1/32 m; intensity
+  in [0, 1] to 1/2048), deflated: row-major rows of one coordinate compress to about a
+  third, where interleaved points compress to a half;
 - the rest at their own dtype (see :class:`~harness.collect.sample.FrameSample`); futures
   stay float32 (ego-frame positions up to ~100 m).
 
@@ -28,6 +31,7 @@ import json
 import os
 import re
 import shutil
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -120,7 +124,7 @@ def encode_frame(sample: FrameSample, jpeg_quality: int) -> dict[str, np.ndarray
     for k, sem in enumerate(sample.semantic):
         out[f"sem{k}"] = encode_png(sem)
     out["bev"] = encode_png(pack_bev(sample.bev))
-    out["lidar"] = crop_lidar(sample.lidar)
+    out["lidar"] = np.ascontiguousarray(crop_lidar(sample.lidar).T)
     for name in _SCALARS:
         out[name] = np.asarray(getattr(sample, name))
     for name in _ARRAYS:
@@ -140,7 +144,7 @@ def decode_frame(members: dict[str, np.ndarray], route: str, index: int) -> Fram
         sim_frame=int(scalars["sim_frame"]),
         rgb=tuple(decode_image(members[f"rgb{k}"], True) for k in range(n_rgb)),
         semantic=tuple(decode_image(members[f"sem{k}"], False) for k in range(n_sem)),
-        lidar=members["lidar"].astype(np.float32),
+        lidar=np.ascontiguousarray(members["lidar"].T, dtype=np.float32),
         speed=float(scalars["speed"]),
         command=int(scalars["command"]),
         bev=unpack_bev(decode_image(members["bev"], False)),
@@ -210,7 +214,7 @@ class RouteWriter:
         prefix = f"{sample.index:05d}."
         self.pending.update({prefix + k: v for k, v in members.items()})
         shard = f"routes/{self.name}/{self._shard_name()}"
-        self.rows.append(index_row(sample, shard, int(members["lidar"].shape[0])))
+        self.rows.append(index_row(sample, shard, int(members["lidar"].shape[1])))
         self.pending_n += 1
         if self.pending_n >= self.frames_per_shard:
             self._flush()
@@ -218,7 +222,7 @@ class RouteWriter:
     def _flush(self) -> None:
         if not self.pending_n:
             return
-        np.savez(self.partial / self._shard_name(), **self.pending)
+        write_npz(self.partial / self._shard_name(), self.pending)
         self.pending, self.pending_n = {}, 0
         self.shards += 1
 
@@ -236,6 +240,20 @@ class RouteWriter:
     def abort(self) -> None:
         """Remove everything this writer wrote."""
         shutil.rmtree(self.partial, ignore_errors=True)
+
+
+_DEFLATED_FIELDS = ("lidar",)
+
+
+def write_npz(path: Path, members: dict[str, np.ndarray]) -> None:
+    """An ``np.load``-readable ``.npz``: members named ``*.lidar`` deflated, others stored."""
+    with zipfile.ZipFile(path, "w") as zf:
+        for name, array in members.items():
+            deflate = name.rsplit(".", 1)[-1] in _DEFLATED_FIELDS
+            info = zipfile.ZipInfo(name + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED if deflate else zipfile.ZIP_STORED
+            with zf.open(info, "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, np.asanyarray(array), allow_pickle=False)
 
 
 def write_json_atomic(path: Path, data: dict[str, Any]) -> None:

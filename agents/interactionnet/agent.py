@@ -1,0 +1,217 @@
+"""InteractionNetAgent: the SENSORS-track driving agent (registered as ``interactionnet``).
+
+Inputs: the three RGB cameras, the LiDAR, GNSS, IMU and speedometer of
+``harness.sensors.specs.default_interactionnet_sensors`` (the rig ``ib-collect`` records
+with), nothing privileged. Each tick:
+
+1. pose from GNSS (lat/lon -> world x, y with the sensor's geo-reference) and the IMU
+   compass; the route planner (:mod:`.navigation`) turns the downsampled GNSS route of
+   ``set_global_plan`` into the ego-frame target point and the behaviour command;
+2. every ``model_every`` ticks (default 2: 10 Hz, the LiDAR's rate; the first tick
+   always), the model runs on the images (resized to ``image_hw``), the LiDAR in the ego
+   frame, the camera projections, command, target and speed; its plan and predictions
+   are kept in the world frame;
+3. every tick, the kept plan and predictions are moved into the current ego frame and the
+   collision-aware controller (:mod:`.controller`) gives the control.
+
+Predictions of other vehicles are published in ``self.predictions`` on model ticks, in
+the world frame with absolute times. A sensor agent does not know the simulator's actor
+ids, so each predicted vehicle gets a negative key ``-(k + 1)`` (k: its rank among this
+tick's predictions); negative keys never name a real actor (ids start at 1). The
+runner's metric must associate them with actors (see the module's note in the report).
+
+Configuration (``--agent-config``): a ``.pt`` checkpoint, or a JSON file
+``{"checkpoint": path, "model_every": 2}``; default ``checkpoints/cpu.pt`` next to this file.
+A missing or corrupt checkpoint raises :class:`~.checkpoint.CheckpointError` from
+:meth:`InteractionNetAgent.setup` and from :meth:`InteractionNetAgent.validate_setup`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import torch
+
+from agents.api import AutonomousAgent, Track, VehicleControl
+
+from . import checkpoint as ckpt
+from .controller import CollisionAwareController, ControllerDebug, PlanForControl
+from .dataset import camera_projections
+from .navigation import RouteNavigator, behavior, compass_to_yaw, to_ego
+from .records import InteractionNetInput
+
+DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "checkpoints" / "cpu.pt"
+"""The shipped ``cpu`` checkpoint."""
+
+
+def _to_world(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """(..., 2) ego-frame points (x forward, y right) -> world, for ``pose`` (x, y, yaw)."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    f, left = xy[..., 0], -xy[..., 1]
+    return np.stack([pose[0] + c * f - s * left, pose[1] + s * f + c * left], axis=-1)
+
+
+def _to_ego(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`_to_world`."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    d = xy - pose[:2]
+    return np.stack([c * d[..., 0] + s * d[..., 1], s * d[..., 0] - c * d[..., 1]], axis=-1)
+
+
+def _resolve_config(path_to_conf_file: str | None) -> tuple[Path, int]:
+    """(checkpoint path, model_every) from the agent config argument."""
+    if path_to_conf_file is None:
+        return DEFAULT_CHECKPOINT, 2
+    path = Path(path_to_conf_file)
+    if path.suffix.lower() != ".json":
+        return path, 2
+    try:
+        conf = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as e:
+        raise ckpt.CheckpointError(f"agent config {path} is not readable JSON ({e})") from None
+    every = conf.get("model_every", 2)
+    if not isinstance(every, int) or every < 1:
+        raise ckpt.CheckpointError(f"agent config {path}: model_every must be an int >= 1")
+    raw = Path(conf.get("checkpoint", DEFAULT_CHECKPOINT))
+    return (raw if raw.is_absolute() else path.parent / raw), every
+
+
+class InteractionNetAgent(AutonomousAgent):
+    """InteractionNet on the SENSORS track (see the module docstring).
+
+    Attributes:
+        model: the network (eval mode). config: its config.
+        last_debug: the controller's last :class:`ControllerDebug`.
+        model_ms: wall time of each model run, ms (for the inference benchmark).
+    """
+
+    @classmethod
+    def validate_setup(cls, path_to_conf_file: str | None) -> None:
+        """Check the checkpoint loads (for a command line's up-front check).
+
+        Raises:
+            CheckpointError: missing, corrupt or incompatible checkpoint / config.
+        """
+        path, _ = _resolve_config(path_to_conf_file)
+        ckpt.load_model(path)
+
+    def setup(self, path_to_conf_file: str | None) -> None:
+        """Load the checkpoint; the agent stays on the SENSORS track."""
+        self.track = Track.SENSORS
+        path, self.model_every = _resolve_config(path_to_conf_file)
+        self.model, self.checkpoint = ckpt.load_model(path)
+        self.config = self.model.config
+        self.controller = CollisionAwareController()
+        self._specs = self.sensors()
+        self.projections = camera_projections(self._specs, self.config.image_hw)
+        self._rgb_ids = [s["id"] for s in self._specs if s["type"] == "sensor.camera.rgb"]
+        self._lidar = next(s for s in self._specs if s["type"] == "sensor.lidar.ray_cast")
+        self.navigator: RouteNavigator | None = None
+        self.ticks = 0
+        self.model_ms: list[float] = []
+        self.last_debug: ControllerDebug | None = None
+        self._kept: dict[str, Any] | None = None
+
+    def sensors(self) -> list[dict]:
+        """The InteractionNet rig (3 RGB cameras, LiDAR, GNSS, IMU, speedometer)."""
+        from harness.sensors.specs import default_interactionnet_sensors
+
+        return default_interactionnet_sensors()
+
+    def set_global_plan(self, global_plan_gps, global_plan_world_coord) -> None:
+        """Keep the downsampled plan and build the route planner on its GNSS points."""
+        from harness.sensors.gnss import gnss_to_world
+
+        super().set_global_plan(global_plan_gps, global_plan_world_coord)
+        pts = np.array([gnss_to_world(g["lat"], g["lon"], g.get("z", 0.0))[:2]
+                        for g, _ in self._global_plan])
+        cmds = np.array([int(c) for _, c in self._global_plan])
+        self.navigator = RouteNavigator(pts, cmds)
+
+    # ------------------------------------------------------------------ inputs
+    def _pose(self, input_data) -> tuple[np.ndarray, float]:
+        from harness.sensors.gnss import gnss_to_world
+
+        lat, lon, alt = (float(v) for v in input_data["gps"][1][:3])
+        x, y, _ = gnss_to_world(lat, lon, alt)
+        yaw = compass_to_yaw(float(input_data["imu"][1][6]))
+        return np.array([x, y, yaw]), float(input_data["speed"][1]["speed"])
+
+    def _model_input(self, input_data, command: int, target: np.ndarray,
+                     speed: float) -> InteractionNetInput:
+        from harness.sensors.projection import sensor_to_ego
+
+        cfg = self.config
+        h, w = cfg.image_hw
+        imgs = [cv2.resize(np.asarray(input_data[i][1]), (w, h),
+                           interpolation=cv2.INTER_AREA)[..., ::-1] for i in self._rgb_ids]
+        images = torch.from_numpy(np.stack(imgs).transpose(0, 3, 1, 2).copy()).float() / 255.0
+        raw = np.asarray(input_data[self._lidar["id"]][1], dtype=np.float64)
+        m = sensor_to_ego(_Mount(self._lidar))
+        xyz = raw[:, :3] @ m[:3, :3].T + m[:3, 3]
+        pts = np.concatenate([xyz, raw[:, 3:4]], axis=1)[:, : cfg.lidar_raw_dim]
+        (x0, x1), (y0, y1) = cfg.x_range, cfg.y_range
+        pts = pts[(pts[:, 0] >= x0) & (pts[:, 0] < x1) & (pts[:, 1] >= y0) & (pts[:, 1] < y1)]
+        return InteractionNetInput(
+            images=images[None], points=torch.from_numpy(pts.astype(np.float32)),
+            point_batch=torch.zeros(pts.shape[0], dtype=torch.long),
+            projections=self.projections[None], command=torch.tensor([command]),
+            target_point=torch.from_numpy(target.astype(np.float32))[None],
+            speed=torch.tensor([speed], dtype=torch.float32))
+
+    # ------------------------------------------------------------------ step
+    def _run_model(self, input_data, pose, command, target, speed, timestamp) -> None:
+        t0 = time.perf_counter()
+        with torch.no_grad():
+            out, _ = self.model(self._model_input(input_data, command, target, speed))
+        self.model_ms.append((time.perf_counter() - t0) * 1000.0)
+        p = PlanForControl.from_output(out)
+        self._kept = {"pose": pose, "plan": _to_world(p.plan, pose),
+                      "others": _to_world(p.others_future, pose),
+                      "others_xy": _to_world(p.others_pose[:, :2], pose),
+                      "others_yaw": pose[2] - p.others_pose[:, 2],  # world (CCW) yaw
+                      "size": p.others_size, "stop": p.stop_probability}
+        times = timestamp + np.arange(1, p.plan.shape[0] + 1) / self.config.waypoint_hz
+        self.predictions = {-(k + 1): (times, self._kept["others"][k])
+                            for k in range(self._kept["others"].shape[0])}
+
+    def _plan_now(self, pose: np.ndarray) -> PlanForControl:
+        k = self._kept
+        others_pose = np.concatenate(
+            [_to_ego(k["others_xy"], pose),
+             (-(k["others_yaw"] - pose[2]))[:, None]], axis=1) if len(k["size"]) else \
+            np.zeros((0, 3))
+        return PlanForControl(plan=_to_ego(k["plan"], pose),
+                              others_future=_to_ego(k["others"], pose).reshape(
+                                  -1, k["plan"].shape[0], 2),
+                              others_pose=others_pose, others_size=k["size"],
+                              stop_probability=k["stop"])
+
+    def run_step(self, input_data: dict[str, tuple[int, Any]], timestamp: float
+                 ) -> VehicleControl:
+        """Sense, (re)plan every ``model_every`` ticks, control every tick."""
+        pose, speed = self._pose(input_data)
+        if self.navigator is None:
+            raise RuntimeError("set_global_plan was not called before run_step")
+        target_w, road_option = self.navigator.step(pose[:2])
+        command = int(behavior(road_option))
+        if self._kept is None or self.ticks % self.model_every == 0:
+            self._run_model(input_data, pose, command, to_ego(target_w, pose[:2], pose[2]),
+                            speed, timestamp)
+        self.ticks += 1
+        control, self.last_debug = self.controller.step(self._plan_now(pose), speed, command)
+        return control
+
+
+class _Mount:
+    """A CARLA mounting pose read from a sensor declaration dict."""
+
+    def __init__(self, spec: dict[str, Any]) -> None:
+        for key in ("x", "y", "z", "roll", "pitch", "yaw"):
+            setattr(self, key, float(spec.get(key, 0.0)))
