@@ -19,8 +19,8 @@ Observation (a minimal state dict until the sensors land):
 ``terminated`` when the route end is reached (within ``completion_tolerance`` m of the
 last point); ``truncated`` when simulation time reaches the time limit. The reward is
 the route progress of the tick, m. ``info``: ``route_completion`` (%), ``route_index``,
-``route_length_m``, ``t``, ``collisions`` (this tick's ego collisions) and ``state`` (the
-:class:`~harness.world.state.WorldState`).
+``route_length_m``, ``t`` and ``collisions`` (this tick's ego collisions); the full
+:class:`~harness.world.state.WorldState` is ``env.unwrapped.state``.
 """
 
 from __future__ import annotations
@@ -119,6 +119,7 @@ class RouteEnv(gym.Env):
             "progress": spaces.Box(0.0, 1.0, (1,), np.float32),
         })
         self.route_spec: RouteSpec | None = None
+        self.state: WorldState | None = None
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[dict, dict]:
@@ -173,6 +174,7 @@ class RouteEnv(gym.Env):
 
     def _info(self, state: WorldState) -> dict:
         w = self.world
+        self.state = state
         return {"route_completion": 100.0 * w.route_completion, "route_index": w.route_index,
                 "route_length_m": float(w.route.length_m), "t": state.t,
-                "collisions": state.collisions, "state": state}
+                "collisions": state.collisions}
