@@ -1,0 +1,149 @@
+"""ib-collect end to end: collect a short route, load it, train each stage, drive the agent.
+
+The smoke version records 12 frames (3 s) of smoke route 0 with an 8-step horizon (the
+tiny model's T); the slow version records a whole smoke route.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from agents.interactionnet.agent import InteractionNetAgent
+from agents.interactionnet.config import CPU
+from agents.interactionnet.dataset import InteractionNetDataset, camera_projections, collate_fn
+from agents.interactionnet.train import ORDER, TrainSettings, train
+from harness.collect.cli import main
+from harness.collect.storage import ShardCache, read_index, read_manifest
+from harness.sensors.semantic import SemanticClass
+
+TINY = replace(CPU, name="tiny", image_hw=(16, 24), x_range=(-8.0, 24.0), y_range=(-16.0, 16.0),
+               crop_pixels=12, crop_size_m=24.0, crop_rear_m=3.0, num_waypoints=8,
+               embed_dim=64, transformer_dropout=0.0, max_others=4)
+
+
+@pytest.fixture(scope="module")
+def collected(tmp_path_factory):
+    out = tmp_path_factory.mktemp("collect") / "smoke"
+    torch.set_num_threads(1)
+    with pytest.raises(SystemExit) as e:
+        main(["--suite", "smoke", "--route-ids", "0", "--out", str(out), "--max-frames", "12",
+              "--horizon", "8", "--frames-per-shard", "5", "--quiet"])
+    assert e.value.code == 0
+    return out
+
+
+def test_manifest_index_and_shards(collected):
+    m = read_manifest(collected)
+    assert m["suite"] == "smoke" and m["agent"] == "expert" and m["horizon"] == 8
+    assert m["routes"]["0"]["status"] == "complete" and m["routes"]["0"]["truncated"]
+    assert m["counts"]["frames"] == 12 and m["counts"]["routes"] == 1
+    df = read_index(collected)
+    assert len(df) == 12 and df["shard"].nunique() == 3  # 5 + 5 + 2 frames
+    np.testing.assert_allclose(np.diff(df["t"]), 0.25)  # 4 Hz
+    assert list(df["future_steps"]) == [8] * 4 + [7, 6, 5, 4, 3, 2, 1, 0]
+    assert not list((collected / "routes").glob(".*"))
+
+
+def test_rerun_resumes_without_recollecting(collected, capsys):
+    before = (collected / "index.csv").read_text()
+    with pytest.raises(SystemExit) as e:
+        main(["--suite", "smoke", "--route-ids", "0", "--out", str(collected), "--max-frames",
+              "12", "--horizon", "8", "--frames-per-shard", "5", "--quiet"])
+    assert e.value.code == 0 and "this run 0 frames" in capsys.readouterr().out
+    assert (collected / "index.csv").read_text() == before
+
+
+def test_changed_settings_refuse_to_resume(collected, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["--suite", "smoke", "--route-ids", "0", "--out", str(collected), "--horizon", "20"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and len(err) == 1 and "different horizon" in err[0]
+
+
+def test_frames_are_consistent(collected):
+    df = read_index(collected)
+    row = df.iloc[6]
+    f = ShardCache(collected).read(row["shard"], "0", int(row["index"]))
+    # The expert drives forward along a straight road: its future is ahead of it.
+    assert (np.diff(f.ego_future[f.ego_future_valid, 0]) >= -1e-3).all()
+    # The ego's recorded future matches the index's later poses.
+    later = df.iloc[7]
+    c, s = np.cos(row["ego_yaw"]), np.sin(row["ego_yaw"])
+    dx, dy = later["ego_x"] - row["ego_x"], later["ego_y"] - row["ego_y"]
+    np.testing.assert_allclose(f.ego_future[0], [c * dx + s * dy, s * dx - c * dy], atol=1e-4)
+    # PointPainting geometry: LiDAR points on vehicle boxes project onto vehicle pixels.
+    proj = camera_projections(read_manifest(collected)["sensors"], f.semantic[0].shape).numpy()
+    pts = f.lidar[f.lidar[:, 2] > 0.3].astype(float)
+    on_box = np.zeros(len(pts), bool)
+    for x, y, yaw, length, width in f.box[f.box_cls != 1]:
+        d = pts[:, :2] - (x, y)
+        u = d[:, 0] * np.cos(yaw) + d[:, 1] * np.sin(yaw)
+        v = -d[:, 0] * np.sin(yaw) + d[:, 1] * np.cos(yaw)
+        on_box |= (np.abs(u) <= length / 2 + 0.1) & (np.abs(v) <= width / 2 + 0.1)
+    hits = total = 0
+    for k, sem in enumerate(f.semantic):
+        uvw = np.c_[pts[on_box, :3], np.ones(on_box.sum())] @ proj[k].T
+        ok = uvw[:, 2] > 0.1
+        col = np.floor(uvw[ok, 0] / uvw[ok, 2]).astype(int)
+        r = np.floor(uvw[ok, 1] / uvw[ok, 2]).astype(int)
+        seen = (col >= 0) & (col < sem.shape[1]) & (r >= 0) & (r < sem.shape[0])
+        hits += int((sem[r[seen], col[seen]] == SemanticClass.VEHICLE).sum())
+        total += int(seen.sum())
+    assert total > 50 and hits / total > 0.8
+
+
+def test_train_each_stage_then_drive(collected, tmp_path):
+    ds = InteractionNetDataset(collected, TINY)
+    assert len(ds) == 4  # frames with the full 8-step future
+    batch, targets = collate_fn(ds)([ds[0], ds[1]])
+    assert batch.images.shape == (2, 3, 3, 16, 24) and targets.ego_future.shape == (2, 8, 2)
+    settings = TrainSettings(stages=ORDER, epochs=(1, 1, 1), batch_size=2, val_fraction=0.0,
+                             max_batches=1, threads=1)
+    final = train(TINY, collected, tmp_path / "run", settings, quiet=True)
+    raw = torch.load(final, weights_only=True)
+    assert raw["manifest"]["suite"] == "smoke" and raw["manifest"]["counts"]["frames"] == 12
+    conf = tmp_path / "agent.json"
+    conf.write_text(json.dumps({"checkpoint": str(final), "model_every": 1}))
+    agent = InteractionNetAgent()
+    agent.setup(str(conf))
+    assert agent.config == TINY and agent.checkpoint["stages_done"] == [s.value for s in ORDER]
+    _drive(agent, ticks=3)
+    assert len(agent.model_ms) == 3
+
+
+def _drive(agent, ticks):
+    from harness.runner.plan import gps_plan, world_plan
+    from harness.sensors.gnss import world_to_gnss
+    from harness.sensors.rig import SensorRig
+    from harness.world.world import World
+    from routes import load_suite
+
+    route = load_suite("smoke").routes[0]
+    world = World()
+    state = world.reset(route, route.seed)
+    rig = SensorRig(agent.sensors(), world.map, route.weather, route.daytime, route.seed)
+    plan = world_plan(world.route)
+    agent.set_global_plan(
+        gps_plan(plan, lambda x, y, z: dict(zip(("lat", "lon", "z"), world_to_gnss(x, y, z)))),
+        plan)
+    for _ in range(ticks):
+        state = world.step(agent.run_step(rig.render(state), state.t))
+
+
+@pytest.mark.slow
+def test_whole_smoke_route(tmp_path):
+    out = tmp_path / "full"
+    with pytest.raises(SystemExit) as e:
+        main(["--suite", "smoke", "--route-ids", "1", "--out", str(out), "--quiet"])
+    assert e.value.code == 0
+    m = read_manifest(out)
+    entry = m["routes"]["1"]
+    assert entry["status"] == "complete" and not entry["truncated"]
+    df = pd.read_csv(out / "index.csv")
+    assert entry["frames"] == len(df) > 100 and (df["future_steps"] == 20).sum() == len(df) - 20
