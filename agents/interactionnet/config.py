@@ -109,6 +109,11 @@ class InteractionNetConfig:
         num_waypoints: T, future positions per trajectory (LAV: 20).
         waypoint_hz: rate of the waypoints (LAV: 4 Hz, so a 5 s horizon).
         refine_iters: passes of the refinement GRU (LAV: 5).
+        refine_lane_changes: refine lane-change plans too; LAV uses the unrefined branch for
+            change-left / change-right, whose GNSS target does not show the lane change.
+        crop_jitter_m / crop_jitter_deg: training-time uniform noise on the other vehicles'
+            crop poses, x (m) and yaw (deg), so the joint module tolerates detection errors
+            (LAV ``feature_x_jitter`` 1.5 m, ``feature_angle_jitter`` 20 deg).
         use_local_transformer / use_global_transformer: ablation switches; when False the
             module is not built at all (absent from ``state_dict``).
         paint_detach: stop gradients from the detector into the segmentation net (the paper
@@ -158,6 +163,9 @@ class InteractionNetConfig:
     num_waypoints: int = 20
     waypoint_hz: float = 4.0
     refine_iters: int = 5
+    refine_lane_changes: bool = False
+    crop_jitter_m: float = 1.5
+    crop_jitter_deg: float = 20.0
     use_local_transformer: bool = True
     use_global_transformer: bool = True
     paint_detach: bool = True

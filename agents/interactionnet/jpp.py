@@ -7,6 +7,7 @@ Ablations (paper Sec. IV-B) remove modules, not just their effect: with
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import torch
@@ -29,7 +30,8 @@ class JppOutput:
             for (only the commanded branch is computed by default).
         ego_plan: (B, T, 2) refined plan of the commanded branch.
         others_future: (B, N, T, 2) predicted positions of the other vehicles (0 where padded).
-        others_pose: (B, N, 3) x, y, yaw the other vehicles were cropped at.
+        others_pose: (B, N, 3) x, y, yaw the other vehicles were cropped at (jittered in
+            training); their forecasts are made in this frame.
         others_valid: (B, N) bool.
         local_attention: (B, heads, 36, 36) first-layer local attention of the ego crop, when
             asked for and the local transformer exists; else None.
@@ -49,6 +51,7 @@ class JointPlanningPrediction(nn.Module):
     def __init__(self, config: InteractionNetConfig) -> None:
         super().__init__()
         self.crop = RotatedRoiCrop(config)
+        self.jitter_m, self.jitter_deg = config.crop_jitter_m, config.crop_jitter_deg
         if config.use_local_transformer:
             self.local = LocalTransformer(config)
         if config.use_global_transformer:
@@ -58,6 +61,11 @@ class JointPlanningPrediction(nn.Module):
         self.other_predictor = DeltaGRU(
             config.embed_dim, config.branch_hidden, config.num_waypoints
         )
+
+    def _jitter(self, poses: torch.Tensor) -> torch.Tensor:
+        """(B, N, 3) poses plus uniform x and yaw noise (training only, LAV)."""
+        scale = poses.new_tensor([self.jitter_m, 0.0, math.radians(self.jitter_deg)])
+        return poses + (torch.rand_like(poses) * 2 - 1) * scale
 
     def forward(
         self,
@@ -83,6 +91,8 @@ class JointPlanningPrediction(nn.Module):
             all_branches: also run the behaviour branches that were not commanded.
         """
         b, n = others_valid.shape
+        if self.training and n:
+            others_pose = self._jitter(others_pose)
         ego = others_pose.new_zeros(b, 1, 3)  # the ego is at the origin, facing +x
         poses = torch.cat([ego, others_pose], dim=1)  # (B, V, 3), V = 1 + N
         valid = torch.cat([others_valid.new_ones(b, 1), others_valid], dim=1)  # (B, V)

@@ -5,7 +5,8 @@ speed (the single LiDAR frame shows no motion) and runs 6 behaviour-branch GRUs,
 embedding at every step, whose per-step deltas are accumulated into T waypoints. The
 commanded branch is then refined: a GRU with the embedding as initial state reads, at every
 step, the normalised GNSS target and the current plan, and an MLP gives per-step corrections
-whose cumulative sum is added to the plan (``refine_iters`` passes). Other vehicles have one
+whose cumulative sum is added to the plan (``refine_iters`` passes; lane changes keep the
+unrefined branch, as in LAV). Other vehicles have one
 GRU with accumulated deltas, in their own frame. All positions are in metres.
 """
 
@@ -14,7 +15,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from .config import InteractionNetConfig
+from .config import Behavior, InteractionNetConfig
 
 
 class VehicleEmbedding(nn.Module):
@@ -63,6 +64,7 @@ class EgoPlanner(nn.Module):
         e, t = config.embed_dim, config.num_waypoints
         self.scale = config.crop_size_m / 2  # m; normalises the GRU inputs to about [-1, 1]
         self.iters = config.refine_iters
+        self.refine_lane_changes = config.refine_lane_changes
         self.steps = t
         self.speed_embedding = nn.Linear(1, e)
         self.branches = nn.ModuleList(
@@ -94,8 +96,9 @@ class EgoPlanner(nn.Module):
 
         Returns:
             the unrefined branches (B, 6, T, 2) or None, and the refined commanded plan
-            (B, T, 2), m. Only the commanded branch is needed (and trained), so by default
-            only it runs: one GRU per distinct command in the batch instead of six.
+            (B, T, 2), m (unrefined for lane changes unless ``refine_lane_changes``). Only
+            the commanded branch is needed (and trained), so by default only it runs: one
+            GRU per distinct command in the batch instead of six.
         """
         e = emb + self.speed_embedding(speed.unsqueeze(-1).to(emb.dtype) / 10.0)  # (B, E)
         branches = None
@@ -109,7 +112,11 @@ class EgoPlanner(nn.Module):
                 plan = plan.index_copy(0, idx, self.branches[k](e[idx]))
         goal = (target / self.scale).unsqueeze(1).expand(-1, self.steps, -1)  # (B, T, 2)
         h0 = e.unsqueeze(0).contiguous()  # (1, B, E): the embedding is the initial state
+        refined = plan
         for _ in range(self.iters):
-            out, _ = self.refine_gru(torch.cat([goal, plan / self.scale], dim=-1), h0)  # (B,T,E)
-            plan = plan + torch.cumsum(self.refine_mlp(out), dim=1)
-        return branches, plan
+            out, _ = self.refine_gru(torch.cat([goal, refined / self.scale], dim=-1), h0)
+            refined = refined + torch.cumsum(self.refine_mlp(out), dim=1)  # (B, T, 2)
+        if not self.refine_lane_changes:  # LAV: lane changes keep the unrefined branch
+            lane_change = (command == Behavior.CHANGE_LEFT) | (command == Behavior.CHANGE_RIGHT)
+            refined = torch.where(lane_change[:, None, None], plan, refined)
+        return branches, refined

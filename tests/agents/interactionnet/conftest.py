@@ -22,6 +22,8 @@ TINY: InteractionNetConfig = replace(
     embed_dim=64,
     transformer_dropout=0.0,
     max_others=4,
+    crop_jitter_m=0.0,
+    crop_jitter_deg=0.0,
 )
 """A 64 x 64 pillar grid, 12 px crops, 8 waypoints: for the fast tests."""
 

@@ -110,3 +110,23 @@ def test_ablated_model_still_runs():
         _, out = _run(replace(ablation(TINY, variant)), attention=True)
         assert torch.isfinite(out.ego_plan).all()
         assert (out.local_attention is None) == (variant in (Ablation.I, Ablation.III))
+
+
+def test_training_jitters_the_other_vehicles_crop_poses():
+    config = replace(TINY, crop_jitter_m=1.5, crop_jitter_deg=20.0)
+    net = JointPlanningPrediction(config)
+    poses = torch.tensor([[[10.0, 2.0, 0.5], [20.0, -4.0, -1.0]]])
+    args = (
+        torch.randn(1, config.feature_channels, *config.feature_hw),
+        poses,
+        torch.ones(1, 2, dtype=torch.bool),
+        torch.tensor([3]),
+        torch.zeros(1, 2),
+        torch.zeros(1),
+    )
+    delta = net(*args).others_pose - poses  # training mode
+    assert (delta[..., 0].abs() <= 1.5).all() and (delta[..., 1] == 0).all()
+    assert (delta[..., 2].abs() <= math.radians(20.0) + 1e-6).all() and delta.abs().max() > 0
+    net.eval()
+    with torch.no_grad():
+        torch.testing.assert_close(net(*args).others_pose, poses)

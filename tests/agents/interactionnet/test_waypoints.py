@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 import torch
 
@@ -54,3 +56,16 @@ def test_refinement_uses_the_target_and_the_speed():
     _, b = planner(emb, cmd, torch.tensor([[20.0, 15.0]]), torch.tensor([5.0]))
     _, c = planner(emb, cmd, torch.tensor([[20.0, 0.0]]), torch.tensor([0.0]))
     assert (a - b).abs().max() > 0 and (a - c).abs().max() > 0
+
+
+def test_lane_changes_keep_the_unrefined_branch_as_in_lav():
+    planner = EgoPlanner(TINY)
+    emb, target, speed = torch.randn(2, TINY.embed_dim), torch.randn(2, 2), torch.rand(2)
+    command = torch.tensor([4, 3])  # change left, follow
+    branches, plan = planner(emb, command, target, speed, all_branches=True)
+    torch.testing.assert_close(plan[0], branches[0, 4])  # lane change: the branch itself
+    assert (plan[1] - branches[1, 3]).abs().max() > 0  # follow: refined
+    refining = EgoPlanner(replace(TINY, refine_lane_changes=True))
+    refining.load_state_dict(planner.state_dict())
+    _, plan2 = refining(emb, command, target, speed)
+    assert (plan2[0] - branches[0, 4]).abs().max() > 0
