@@ -5,23 +5,28 @@ BEV CNN, both heads, the stop head, detection decoding and joint planning & pred
 synthetic scene with the real input shapes. ``det_min_score`` is set to 0 so the decoder always
 keeps ``max_others`` vehicles: the worst case for the joint module. Prints the median, the
 minimum (the run least disturbed by other processes) and the p90 over ``--repeats`` forwards
-after a warm-up; ``--breakdown`` adds per-module figures.
+after a warm-up; ``--breakdown`` adds per-module figures. ``--write-docs`` also records the
+line, with the command, between the markers of ``docs/interactionnet.md``.
 
-    .venv/bin/python benchmarks/interactionnet_inference.py --preset cpu
+    .venv/bin/python benchmarks/interactionnet_inference.py --preset cpu --write-docs
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import torch
 
 from agents.interactionnet import PRESETS, InteractionNet
 from agents.interactionnet.synthetic import synthetic_batch
 
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "interactionnet.md"
+BEGIN, END = "<!-- interactionnet-inference:begin -->", "<!-- interactionnet-inference:end -->"
 _MODULES = ("segmentation", "painter", "pillars", "backbone", "det_head", "bev_head", "jpp")
 
 
@@ -40,6 +45,19 @@ def _instrument(model: InteractionNet, times: dict[str, list[float]]) -> None:
         module.forward = timed
 
 
+def write_docs(preset: str, line: str, command: str) -> None:
+    """Replace this preset's line between the markers of docs/interactionnet.md."""
+    text = DOCS.read_text()
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"{DOCS}: markers {BEGIN} / {END} missing; add them and re-run")
+    head, rest = text.split(BEGIN, 1)
+    body, tail = rest.split(END, 1)
+    tag = f"- `{preset}`:"
+    lines = [ln for ln in body.strip().splitlines() if ln and not ln.startswith(tag)]
+    lines.append(f"{tag} {line} (`{command}`)")
+    DOCS.write_text(head + BEGIN + "\n" + "\n".join(sorted(lines)) + "\n" + END + tail)
+
+
 def main() -> None:
     """Parse arguments, time the forward pass, print the figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -48,6 +66,7 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=5)
     parser.add_argument("--points", type=int, default=8000, help="LiDAR points per tick")
     parser.add_argument("--breakdown", action="store_true", help="per-module medians")
+    parser.add_argument("--write-docs", action="store_true", help="record in the docs")
     args = parser.parse_args()
     if args.repeats < 1 or args.points < 1:
         parser.error("--repeats and --points must be >= 1")
@@ -71,11 +90,16 @@ def main() -> None:
     n_others = int(output.jpp.others_valid.sum())
     ms = sorted(t * 1000 for t in total)
     p90 = ms[min(len(ms) - 1, int(0.9 * len(ms)))]
-    print(
-        f"interactionnet preset={args.preset} threads=1 batch=1 points={args.points} "
-        f"others={n_others}: median {statistics.median(ms):.1f} ms/tick, min {ms[0]:.1f}, "
-        f"p90 {p90:.1f} ms ({args.repeats} forwards)"
+    params = sum(p.numel() for p in model.parameters()) / 1e6
+    line = (
+        f"points={args.points} others={n_others} params={params:.2f}M: "
+        f"median {statistics.median(ms):.1f} ms/tick, min {ms[0]:.1f}, p90 {p90:.1f} ms "
+        f"({args.repeats} forwards)"
     )
+    print(f"interactionnet preset={args.preset} threads=1 batch=1 {line}")
+    if args.write_docs:
+        argv = [a for a in sys.argv[1:] if a not in ("--write-docs", "--breakdown")]
+        write_docs(args.preset, line, " ".join([".venv/bin/python", sys.argv[0], *argv]))
     for name, values in times.items():
         med, low = statistics.median(values) * 1000, min(values) * 1000
         print(f"  {name:13s} median {med:6.2f} ms, min {low:6.2f}")

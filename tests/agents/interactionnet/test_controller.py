@@ -6,7 +6,9 @@ import math
 
 import numpy as np
 import pytest
+import torch
 
+from agents.interactionnet import InteractionNet
 from agents.interactionnet.controller import (
     CollisionAwareController,
     ControllerConfig,
@@ -15,7 +17,10 @@ from agents.interactionnet.controller import (
     boxes_overlap,
     menger_curvature,
 )
+from agents.interactionnet.synthetic import synthetic_batch
 from harness.world.control import validate_control
+
+from .conftest import TINY
 
 T, HZ, SPEED = 20, 4.0, 8.0  # 20 waypoints at 4 Hz, 8 m/s: 2 m per step
 STEPS = np.arange(1, T + 1) / HZ
@@ -132,3 +137,22 @@ def test_preview_point_is_the_waypoint_of_maximum_curvature():
     # A straight plan falls back to LAV's per-command aim waypoint.
     assert ctrl.preview_point(_straight(), 3) == (3, 0.0)
     assert ctrl.preview_point(_straight(), 4) == (6, 0.0)
+
+
+def test_drives_from_a_model_output():
+    model = InteractionNet(TINY).eval()
+    batch, targets = synthetic_batch(TINY, batch_size=2, num_points=1500, num_vehicles=3)
+    with torch.no_grad():
+        out, _ = model(batch, targets)  # eval mode: the nearest ground-truth vehicles
+    inp = PlanForControl.from_output(out, index=1)
+    assert inp.plan.shape == (TINY.num_waypoints, 2)
+    assert inp.others_future.shape == (3, TINY.num_waypoints, 2)
+    np.testing.assert_allclose(inp.others_size, targets.agent_size[1].numpy()[out.others_source[1]])
+    assert 0.0 <= inp.stop_probability <= 1.0
+    control, debug = CollisionAwareController().step(inp, float(batch.speed[1]), 3)
+    validate_control(control)
+    assert isinstance(debug.stop_reason, StopReason)
+    with torch.no_grad():
+        out, _ = model(batch, run_jpp=False)
+    with pytest.raises(ValueError):
+        PlanForControl.from_output(out)
