@@ -51,20 +51,19 @@ def polygon_area(poly: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
-def point_in_polygon(xy: tuple[float, float] | np.ndarray, poly: np.ndarray) -> bool:
-    """Even-odd ray-casting test; points on the boundary may go either way."""
+def point_in_polygon(xy, poly) -> bool:
+    """Even-odd ray-casting test; points on the boundary may go either way.
+
+    ``poly`` is a (K, 2) array or, faster in hot loops, a list of (x, y) pairs.
+    """
     px, py = float(xy[0]), float(xy[1])
+    pts = poly.tolist() if isinstance(poly, np.ndarray) else poly
     inside = False
-    n = len(poly)
-    j = n - 1
-    for i in range(n):
-        xi, yi = poly[i, 0], poly[i, 1]
-        xj, yj = poly[j, 0], poly[j, 1]
-        if (yi > py) != (yj > py):
-            x_cross = xi + (py - yi) * (xj - xi) / (yj - yi)
-            if px < x_cross:
-                inside = not inside
-        j = i
+    xj, yj = pts[-1]
+    for xi, yi in pts:
+        if (yi > py) != (yj > py) and px < xi + (py - yi) * (xj - xi) / (yj - yi):
+            inside = not inside
+        xj, yj = xi, yi
     return inside
 
 

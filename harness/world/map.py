@@ -152,6 +152,7 @@ class TownMap:
         s(self, "_params", [_lane_params(self._lanes[i]) for i in idx])
         s(self, "_lane_grid", BoxGrid(np.array([_lane_box(self._lanes[i], LANE_MARGIN)
                                                 for i in idx]), cell=10.0))
+        s(self, "_jpolys", [j.polygon.tolist() for j in junctions])
         s(self, "_junction_grid", BoxGrid(np.array(
             [[j.polygon[:, 0].min(), j.polygon[:, 1].min(), j.polygon[:, 0].max(),
               j.polygon[:, 1].max()] for j in junctions]).reshape(-1, 4), cell=20.0))
@@ -245,7 +246,7 @@ class TownMap:
         """Id of the junction whose box contains ``xy``, else None."""
         x, y = float(xy[0]), float(xy[1])
         for k in self._junction_grid.query_point(x, y):
-            if point_in_polygon((x, y), self.junctions[k].polygon):
+            if point_in_polygon((x, y), self._jpolys[k]):
                 return self.junctions[k].id
         return None
 

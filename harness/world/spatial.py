@@ -34,6 +34,7 @@ class BoxGrid:
                 for cy in range(self._c(y0), self._c(y1) + 1):
                     cells.setdefault((cx, cy), []).append(i)
         self._cells = {k: tuple(v) for k, v in cells.items()}
+        self._blist = [tuple(float(v) for v in b) for b in self.boxes]
 
     def __len__(self) -> int:
         return len(self.boxes)
@@ -43,9 +44,14 @@ class BoxGrid:
 
     def query_point(self, x: float, y: float) -> tuple[int, ...]:
         """Ids of boxes in the cell of (x, y) whose box contains the point."""
-        cand = self._cells.get((self._c(x), self._c(y)), ())
-        b = self.boxes
-        return tuple(i for i in cand if b[i, 0] <= x <= b[i, 2] and b[i, 1] <= y <= b[i, 3])
+        c = self.cell
+        cand = self._cells.get((math.floor(x / c), math.floor(y / c)), ())
+        out = []
+        for i in cand:
+            x0, y0, x1, y1 = self._blist[i]
+            if x0 <= x <= x1 and y0 <= y <= y1:
+                out.append(i)
+        return tuple(out)
 
     def cell_candidates(self, x: float, y: float) -> tuple[int, ...]:
         """All ids registered in the cell of (x, y) (no exact box test)."""
@@ -57,9 +63,10 @@ class BoxGrid:
         for cx in range(self._c(x0), self._c(x1) + 1):
             for cy in range(self._c(y0), self._c(y1) + 1):
                 found.update(self._cells.get((cx, cy), ()))
-        b = self.boxes
+        bl = self._blist
         return sorted(
-            i for i in found if b[i, 0] <= x1 and b[i, 2] >= x0 and b[i, 1] <= y1 and b[i, 3] >= y0
+            i for i in found if bl[i][0] <= x1 and bl[i][2] >= x0 and bl[i][1] <= y1
+            and bl[i][3] >= y0
         )
 
     def query_radius(self, x: float, y: float, r: float) -> list[int]:

@@ -25,6 +25,6 @@ def get_town(name: str) -> TownMap:
 
 
 @cache
-def mini_town() -> TownMap:
+def mini_town(lanes: int = 1) -> TownMap:
     """The small 3 x 3 test grid (see :func:`harness.world.towns.catalog.mini`), cached."""
-    return mini()
+    return mini(lanes)

@@ -15,6 +15,11 @@ junctions, optionally bending through ``via`` points). The builder:
   (outermost -> outermost), each drawn as an arc (with straight run-ins where
   the geometry needs them). No U-turns.
 
+Lane priority (highway-env's ``lane.priority``, used to decide who yields at
+UNCONTROLLED junctions): road lanes get ``round(speed limit in km/h / 10)``;
+connectors inherit the priority of their approach road; roundabout ring lanes
+get ``RING_PRIORITY`` (the ring has right of way over its entries).
+
 Node names are readable: ``J12:N:in`` is the end of the lanes entering
 junction J12 from its north arm, ``J12:N:out`` the start of those leaving it,
 ``r7:f0`` an interior node of road r7, ``J12:S0>W0:1`` a connector joint.
@@ -166,6 +171,11 @@ class Connector:
 _COMPASS = ("E", "NE", "N", "NW", "W", "SW", "S", "SE")
 
 
+def road_priority(speed: float) -> int:
+    """Right-of-way rank of a road from its speed limit (m/s): km/h / 10."""
+    return int(round(speed * 3.6 / 10.0))
+
+
 def compass(yaw: float) -> str:
     """Eight-point compass name of a direction (E = +x, N = +y)."""
     return _COMPASS[int(round(wrap_angle(yaw) / (math.pi / 4))) % 8]
@@ -248,10 +258,12 @@ class NetworkBuilder:
 
     # -- lanes ----------------------------------------------------------------------------
     def _add_chain(self, nodes: list[str], lane_paths: list[Path], width: float, speed: float,
-                   tag: tuple[str, str]) -> list[list[LaneIndex]]:
+                   tag: tuple[str, str], priority: int | None = None) -> list[list[LaneIndex]]:
         """Lanes along ``nodes`` (one edge per piece); returns per-lane index lists."""
         kind, name = tag
         n_lanes = len(lane_paths)
+        if priority is None:
+            priority = road_priority(speed)
         out: list[list[LaneIndex]] = [[] for _ in range(n_lanes)]
         for k in range(len(nodes) - 1):
             for i, lp in enumerate(lane_paths):
@@ -261,6 +273,7 @@ class NetworkBuilder:
                 else:
                     lt = (LineType.NONE, LineType.NONE)
                 lane = lp[k].to_lane(width, lt, speed)
+                lane.priority = int(priority)
                 existing = self.net.graph.get(nodes[k], {}).get(nodes[k + 1], [])
                 idx = (nodes[k], nodes[k + 1], len(existing))
                 self.net.add_lane(nodes[k], nodes[k + 1], lane)
@@ -362,7 +375,8 @@ class NetworkBuilder:
             tag = f"{jname}:{a.name}{i}>{b.name}{j}"
             nodes = [a.in_lanes[i][1], *[f"{tag}:{k}" for k in range(len(path) - 1)],
                      b.out_lanes[j][0]]
-            lanes = self._add_chain(nodes, [path], width, speed, ("junction", jname))[0]
+            lanes = self._add_chain(nodes, [path], width, speed, ("junction", jname),
+                                    road_priority(a.road.speed))[0]
             self.successors[a.in_lanes[i]].append(lanes[0])
             self.successors[lanes[-1]].append(b.out_lanes[j])
             pts = np.concatenate([pc.sample(0.5) for pc in path])

@@ -206,19 +206,20 @@ def town10() -> TownMap:
     return assemble("town10", junctions, roads + [diag, diag2])
 
 
-def mini() -> TownMap:
+def mini(lanes: int = 1) -> TownMap:
     """A 3 x 3-node grid used by tests (not in ``TOWN_NAMES``).
 
     Nodes at x, y in {0, 100, 200}; corners are bends, so J11 at (100, 100) is
     the only 4-way (SIGNAL), J10 at (100, 0) an all-way STOP, the other Ts are
     SIGNAL. One lane per direction, 3.5 m wide, 2.5 m shoulder: road half-width
     6 m, and every junction mouth sits d = 6.5 + 1.75 = 8.25 m from the centre.
+    ``lanes=2`` gives the same grid with two lanes per direction (d = 11.75 m).
     """
     xs = [0.0, 100.0, 200.0]
     junctions, roads = grid_recipe(
         3, 3, xs, xs, control=lambda i, j: JC.STOP if (i, j) == (1, 0) else JC.SIGNAL,
-        street=lambda name, *a: RoadSpec(name, "", ""))
-    return assemble("mini", junctions, roads)
+        street=lambda name, *a: RoadSpec(name, "", "", n_fwd=lanes, n_bwd=lanes))
+    return assemble("mini" if lanes == 1 else f"mini{lanes}", junctions, roads)
 
 
 def _registry() -> dict[str, Callable[[], TownMap]]:

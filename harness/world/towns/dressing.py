@@ -97,6 +97,9 @@ def build_areas(nb: NetworkBuilder, furn: Furniture):
     road, side, verge = [], [], []
     for r in nb.roads:
         road.append(Area(_side_band(nb, r, +1, -r.half_width(-1), r.half_width(+1))))
+        if r.median > 0 and r.n_fwd and r.n_bwd:  # raised central reservation
+            verge.append(Area(_side_band(nb, r, +1, -r.median / 2, r.median / 2),
+                              SIDEWALK_HEIGHT))
         for sgn in (+1, -1):
             hw = r.half_width(sgn)
             if r.sidewalk > 0:

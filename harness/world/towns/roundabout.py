@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from harness.world.layout import Area
+from harness.world.towns.builder import road_priority
 from harness.world.towns.paths import Piece, connector_path
 
 BETA = math.radians(30)
@@ -26,6 +27,8 @@ ENTRY_LENGTH = 12.0
 """Straight run from the arm mouth to the ring's outer edge, m."""
 RING_SPEED = 25 / 3.6
 """Speed limit on the ring and its connectors, m/s."""
+RING_PRIORITY = 10
+"""highway-env lane priority of ring lanes (above every road: the ring has way)."""
 
 
 def ring_mouth(js, arm) -> float:
@@ -64,10 +67,10 @@ def build_ring(nb, jname: str) -> None:
         nxt = (k + 1) % len(arms)
         across = _ring_piece(c, r, angles[k] - BETA, angles[k] + BETA)
         onward = _ring_piece(c, r, angles[k] + BETA, angles[nxt] - BETA)
-        ring_lanes[("across", k)] = nb._add_chain([x_node[k], e_node[k]], [[across]],
-                                                  RING_WIDTH, speed, ("junction", jname))[0]
-        ring_lanes[("onward", k)] = nb._add_chain([e_node[k], x_node[nxt]], [[onward]],
-                                                  RING_WIDTH, speed, ("junction", jname))[0]
+        ring_lanes[("across", k)] = nb._add_chain([x_node[k], e_node[k]], [[across]], RING_WIDTH,
+                                                  speed, ("junction", jname), RING_PRIORITY)[0]
+        ring_lanes[("onward", k)] = nb._add_chain([e_node[k], x_node[nxt]], [[onward]], RING_WIDTH,
+                                                  speed, ("junction", jname), RING_PRIORITY)[0]
     for k, a in enumerate(arms):
         prv = (k - 1) % len(arms)
         # ring continuity
@@ -80,7 +83,8 @@ def build_ring(nb, jname: str) -> None:
             path = connector_path(p_in, a.yaw + math.pi, p_e, phi_e + math.pi / 2)
             tag = f"{jname}:{a.name}0>ring"
             nodes = [a.in_lanes[0][1], *[f"{tag}:{i}" for i in range(len(path) - 1)], e_node[k]]
-            lanes = nb._add_chain(nodes, [path], a.road.lane_width, speed, ("junction", jname))[0]
+            lanes = nb._add_chain(nodes, [path], a.road.lane_width, speed, ("junction", jname),
+                                  road_priority(a.road.speed))[0]
             nb.successors[a.in_lanes[0]].append(lanes[0])
             nb.successors[lanes[-1]].append(ring_lanes[("onward", k)][0])
         if a.n_out:
@@ -89,7 +93,8 @@ def build_ring(nb, jname: str) -> None:
             path = connector_path(p_x, phi_x + math.pi / 2, p_out, a.yaw)
             tag = f"{jname}:ring>{a.name}0"
             nodes = [x_node[k], *[f"{tag}:{i}" for i in range(len(path) - 1)], a.out_lanes[0][0]]
-            lanes = nb._add_chain(nodes, [path], a.road.lane_width, speed, ("junction", jname))[0]
+            lanes = nb._add_chain(nodes, [path], a.road.lane_width, speed, ("junction", jname),
+                                  RING_PRIORITY)[0]
             nb.successors[ring_lanes[("onward", prv)][-1]].append(lanes[0])
             nb.successors[lanes[-1]].append(a.out_lanes[0])
 

@@ -135,3 +135,35 @@ def test_town_map_is_read_only(mini_town):
         mini_town.name = "x"
     with pytest.raises(ValueError):
         mini_town.spawn_points[0, 0] = 1.0
+
+
+def test_roundabout_ring_lane_and_island():
+    from harness.world.towns import get_town
+
+    m = get_town("town03")  # roundabout J22 at (310, 310), ring centre-line radius 20 m
+    th = math.radians(45)  # ring lane from the E entry (30 deg) to the N exit (60 deg)
+    p = (310 + 20.5 * math.cos(th), 310 + 20.5 * math.sin(th))
+    q = m.lane_at(p, heading=th + math.pi / 2)
+    assert q.lane_index == ("J22:ring:E:e", "J22:ring:N:x", 0)
+    assert q.lateral == pytest.approx(-0.5)  # outside a counter-clockwise ring = right
+    assert q.s == pytest.approx(20.0 * math.radians(15))
+    assert q.heading == pytest.approx(th + math.pi / 2)
+    jid = m.in_junction(p)
+    assert jid is not None and m.junctions[jid].control == JunctionControl.UNCONTROLLED
+    assert m.in_junction((310.0, 310.0)) is None and not m.is_drivable((310.0, 310.0))
+    assert m.lane(q.lane_index).priority > m.lane(("J22:S:in", "J22:S0>ring:0", 0)).priority
+    assert m.control_for_lane(m.predecessors(("J22:S:in", "J22:S0>ring:0", 0))[0]) is None
+
+
+def test_highway_median_is_not_drivable():
+    from harness.world.towns import get_town
+
+    m = get_town("town04")  # bypass leg 1 on y = 150: 3 m median, 2 x 3.75 m lanes each way
+    assert not m.is_drivable((1000.0, 150.0))
+    q = m.lane_at((1000.0, 150.0 - 1.5 - 3.75 / 2))  # inner eastbound lane centre
+    assert q.on_lane and q.heading == pytest.approx(0.0) and q.lateral == pytest.approx(0.0)
+    assert q.lane_index[2] == 0 and m.right_neighbour(q.lane_index)[2] == 1
+    assert m.left_neighbour(q.lane_index) is None
+    assert m.speed_limit(q.lane_index) == pytest.approx(90 / 3.6)
+    assert any(abs(a.polygon[:, 1].mean() - 150.0) < 0.5 and a.height > 0
+               for a in m.layers.unavailable)
