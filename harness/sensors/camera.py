@@ -37,6 +37,9 @@ SKY_DEPTH_M = 1000.0
 """Depth reported for the sky (CARLA's depth camera far plane)."""
 SHIFT = 3
 """Fractional bits of the polygon vertices given to OpenCV."""
+SMALL_FACE_PX = 400
+"""Faces whose pixel box is at most this many pixels are rasterised in one vectorised batch
+(pixel-centre sampling); larger ones one by one with ``cv2.fillConvexPoly``."""
 
 
 class FaceKind:
@@ -269,11 +272,18 @@ class CameraModel:
             a = n[:, 0] / (f * d)
             b = n[:, 1] / (f * d)
             c0 = (n[:, 2] - n[:, 0] * cx / f - n[:, 1] * cy / f) / d
-        x0 = np.maximum(0, np.floor(u.min(1) - 0.5)).astype(int).tolist()
-        x1 = np.minimum(self.width, np.ceil(u.max(1) + 0.5)).astype(int).tolist()
-        y0 = np.maximum(0, np.floor(v.min(1) - 0.5)).astype(int).tolist()
-        y1 = np.minimum(self.height, np.ceil(v.max(1) + 0.5)).astype(int).tolist()
-        ok = (np.abs(d) > 1e-9).tolist()
+        xa_, xb_ = np.floor(u.min(1) - 0.5), np.ceil(u.max(1) + 0.5)
+        ya_, yb_ = np.floor(v.min(1) - 0.5), np.ceil(v.max(1) + 0.5)
+        box = np.stack([np.clip(xa_, 0, self.width), np.clip(xb_, 0, self.width),
+                        np.clip(ya_, 0, self.height), np.clip(yb_, 0, self.height)], 1)
+        box = box.astype(np.int64)  # (F, 4) x0, x1, y0, y1 of each face's pixel box
+        good = np.abs(d) > 1e-9
+        area = (box[:, 1] - box[:, 0]).clip(0) * (box[:, 3] - box[:, 2]).clip(0)
+        small = good & ~clip & (area > 0) & (area <= SMALL_FACE_PX)
+        if small.any():
+            self._draw_small(np.flatnonzero(small), u, v, a, b, c0, box, inv2, face2)
+        x0, x1, y0, y1 = (box[:, k].tolist() for k in range(4))
+        ok = (good & ~small).tolist()
         clip_l = clip.tolist()
         lim = float(1 << 27)  # keep fixed-point coordinates inside int32
         pts_all = np.round(np.clip(np.stack([u - 0.5, v - 0.5], -1) * (1 << SHIFT), -lim, lim))
@@ -311,6 +321,35 @@ class CameraModel:
             np.copyto(zr, zi, where=m)
             np.copyto(face2[ya:yb, xa:xb], i, where=m)
             mask_full[ya:yb, xa:xb] = 0
+
+    def _draw_small(self, idx: np.ndarray, u: np.ndarray, v: np.ndarray, a: np.ndarray,
+                    b: np.ndarray, c0: np.ndarray, box: np.ndarray, inv2: np.ndarray,
+                    face2: np.ndarray) -> None:
+        """Small faces in one batch: pixel-centre coverage by edge functions, exact
+        plane depth, z-test by ``np.maximum.at``. Same geometry as the loop."""
+        bx = box[idx]
+        w = bx[:, 1] - bx[:, 0]
+        n = w * (bx[:, 3] - bx[:, 2])
+        fid = np.repeat(idx, n)
+        local = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+        ww = np.repeat(w, n)
+        px = np.repeat(bx[:, 0], n) + local % ww
+        py = np.repeat(bx[:, 2], n) + local // ww
+        uc, vc = px + 0.5, py + 0.5
+        fu, fv = u[fid], v[fid]  # (P, 8) polygon vertices of each pixel's face
+        eu, ev = np.roll(fu, -1, axis=1) - fu, np.roll(fv, -1, axis=1) - fv
+        edge = (uc[:, None] - fu) * ev - (vc[:, None] - fv) * eu  # (P, 8)
+        area2 = (fu * np.roll(fv, -1, axis=1) - fv * np.roll(fu, -1, axis=1)).sum(1)
+        edge *= -np.sign(area2)[:, None]  # interior: (b - a) x (p - a) has the sign of the area
+        inside = (edge >= 0).all(1)
+        zi = (a[fid] * uc + b[fid] * vc + c0[fid]).astype(np.float32)
+        flat = py * self.width + px
+        inv, face = inv2.reshape(-1), face2.reshape(-1)
+        cand = inside & (zi > inv[flat])
+        flat, zi, fid = flat[cand], zi[cand], fid[cand]
+        np.maximum.at(inv, flat, zi)
+        win = zi == inv[flat]
+        face[flat[win]] = fid[win]
 
     # -- outputs -----------------------------------------------------------
     def semantic(self, r: Raster) -> np.ndarray:

@@ -128,3 +128,23 @@ def test_future_trajectories_from_a_rollout():
     assert np.allclose(fut.xy[1, :2, 1], [-2.0, -4.0])
     late = future_trajectories(states, horizon=4, start=3)
     assert np.isnan(late.ego[1:]).all() and late.valid[:, 1:].sum() == 0
+
+
+def test_hazard_on_a_real_town_lane():
+    from harness.world.towns import get_town
+
+    m = get_town("town01")
+    tl = m.traffic_lights[0]
+    sl = tl.stop_lines[0]
+    lane = m.lane(sl.lane_index)
+    x, y = lane.position(sl.s - 30.0, 0.0)
+    e = ego(float(x), float(y), float(lane.heading_at(sl.s - 30.0)))
+    for lane_index in (None, sl.lane_index):  # from lane_at, or from the state
+        st = state(ego(e.x, e.y, e.yaw, lane_index=lane_index),
+                   lights={tl.id: LightState.YELLOW})
+        hz = privileged_view(st, m).hazard
+        assert hz.kind is HazardKind.TRAFFIC_LIGHT and hz.id == tl.id
+        assert hz.state is LightState.YELLOW
+        assert hz.distance == pytest.approx(30.0, abs=0.01)
+    bev = privileged_view(st, m, bev=POINTPILLARS_BEV).bev
+    assert bev[0][int(70 / 0.25) - 2: int(70 / 0.25) + 2, 158:162].all()  # road under the ego

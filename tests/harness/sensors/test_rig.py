@@ -91,3 +91,40 @@ def test_bad_weather_and_duplicate_parsed_specs_are_rejected():
     rig = rig_with()
     with pytest.raises(SensorSpecError, match="duplicate"):
         SensorRig([rig.specs[0], rig.specs[0]], street_map())
+
+
+def test_real_town_with_the_world():
+    """town01 with traffic: the full InteractionNet rig plus semantic cameras; LiDAR
+    points agree with the semantic cameras' pixels (> 90 %, parallax included)."""
+    from harness.sensors.projection import points_to_pixels
+    from harness.world.config import WorldConfig
+    from harness.world.control import VehicleControl
+    from harness.world.towns import get_town
+    from harness.world.world import World
+    from routes.spec import RouteSpec
+
+    m = get_town("town01")
+    a, b = m.spawn_points[3], m.spawn_points[40]
+    route = RouteSpec("t", "town01", ((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))),
+                      traffic_density=0.8, pedestrian_density=0.5)
+    world = World(WorldConfig())
+    st = world.reset(route, seed=1)
+    decls = default_interactionnet_sensors()
+    sems = [dict(d, type="sensor.camera.semantic_segmentation", id=d["id"].replace("rgb", "sem"))
+            for d in decls[:3]]
+    rig = SensorRig(decls + sems, world.map, "SoftRain", "Morning", seed=1)
+    for _ in range(3):
+        st = world.step(VehicleControl(throttle=0.5))
+        out = rig.render(st)
+    assert len(st.actors) > 0
+    specs = {s.id: s for s in rig.specs}
+    sweep = rig.lidar_sweep("lidar")
+    agree = total = 0
+    for sid in ("sem_left", "sem_front", "sem_right"):
+        sem = out[sid][1]
+        assert (sem == 7).any()  # road in every view
+        pix, ok = points_to_pixels(sweep.points, specs["lidar"], specs[sid], 320, 160, 120)
+        agree += int((sem[pix[ok, 1], pix[ok, 0]] == sweep.labels[ok]).sum())
+        total += int(ok.sum())
+    assert total > 3000 and agree / total > 0.9
+    assert out["speed"][1]["speed"] == st.ego.speed
