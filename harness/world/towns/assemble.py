@@ -6,7 +6,7 @@ import numpy as np
 
 from harness.world.layout import MapLayers
 from harness.world.map import SidewalkGraph, TownMap
-from harness.world.towns.builder import JunctionSpec, NetworkBuilder, RoadSpec
+from harness.world.towns.builder import NetworkBuilder
 from harness.world.towns.dressing import (
     build_areas,
     build_buildings,
@@ -15,6 +15,7 @@ from harness.world.towns.dressing import (
     build_spawns,
 )
 from harness.world.towns.furniture import place_furniture
+from harness.world.towns.specs import JunctionSpec, RoadSpec
 from harness.world.towns.walkways import build_sidewalk_graph
 
 

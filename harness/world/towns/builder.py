@@ -35,7 +35,7 @@ from highway_env.road.lane import LineType
 from highway_env.road.road import RoadNetwork
 
 from harness.world.geometry import line_intersection, wrap_angle
-from harness.world.layout import JunctionControl, LaneIndex, RoadOption
+from harness.world.layout import LaneIndex, RoadOption
 from harness.world.towns.paths import (
     Path,
     connector_path,
@@ -44,80 +44,7 @@ from harness.world.towns.paths import (
     reverse_path,
     trim_path,
 )
-
-KMH = 1.0 / 3.6
-"""km/h -> m/s."""
-
-
-@dataclass(frozen=True)
-class JunctionSpec:
-    """A junction of a recipe.
-
-    Attributes:
-        name: readable id, e.g. ``J12``.
-        xy: centre, m.
-        control: SIGNAL, STOP (all-way) or UNCONTROLLED.
-        stop_arms: for UNCONTROLLED junctions, the road names whose approach
-            has a stop sign (two-way stop); ignored otherwise.
-        min_radius: smallest right-turn radius on a lane centre, m.
-        crosswalks: paint crosswalks on arms whose road has sidewalks.
-        max_turn_deg: movements turning more than this are not built (highway
-            merges/diverges use 60, so no movement crosses the median).
-        ring_radius: > 0 makes this a roundabout with a one-lane ring of that
-            centre-line radius, m (see :mod:`harness.world.towns.roundabout`).
-    """
-
-    name: str
-    xy: tuple[float, float]
-    control: JunctionControl = JunctionControl.SIGNAL
-    stop_arms: tuple[str, ...] = ()
-    min_radius: float = 6.5
-    crosswalks: bool = True
-    max_turn_deg: float = 180.0
-    ring_radius: float = 0.0
-
-
-@dataclass(frozen=True)
-class RoadSpec:
-    """A road of a recipe from junction ``a`` to junction ``b``.
-
-    Attributes:
-        name: readable id, e.g. ``r7``.
-        a, b: junction names at the two ends.
-        via: bend points between the two junction centres, m.
-        n_fwd, n_bwd: lanes a->b (right of the centre line) and b->a.
-        lane_width: m.
-        speed: speed limit, m/s.
-        median: gap between the two directions, m (0 = painted centre line).
-        shoulder: paved band between the outer lane and the curb, m (parking
-            lane when >= 2.2 and ``parking``).
-        sidewalk: sidewalk width on each side, m (0 = none).
-        verge: unavailable (grass) band outside the sidewalk, m.
-        parking: cars may be parked on the shoulders.
-        bend_radius: radius of the arcs at ``via`` points, m (None = largest).
-        buildings: line the road with building blocks.
-    """
-
-    name: str
-    a: str
-    b: str
-    via: tuple[tuple[float, float], ...] = ()
-    n_fwd: int = 1
-    n_bwd: int = 1
-    lane_width: float = 3.5
-    speed: float = 30 * KMH
-    median: float = 0.0
-    shoulder: float = 2.5
-    sidewalk: float = 3.0
-    verge: float = 2.0
-    parking: bool = True
-    bend_radius: float | None = None
-    buildings: bool = True
-
-    def half_width(self, side: int) -> float:
-        """Centre line to curb on the fwd (+1, right) or bwd (-1, left) side, m."""
-        n = self.n_fwd if side > 0 else self.n_bwd
-        return self.median / 2 + n * self.lane_width + (self.shoulder if n else 0.0)
+from harness.world.towns.specs import KMH, JunctionSpec, RoadSpec  # noqa: F401 (re-export)
 
 
 @dataclass
@@ -154,20 +81,6 @@ class Arm:
         return self.road.median / 2 + (i + 0.5) * self.road.lane_width
 
 
-@dataclass
-class Connector:
-    """A junction movement at lane level (internal)."""
-
-    junction: str
-    from_arm: Arm
-    to_arm: Arm
-    from_lane: LaneIndex
-    to_lane: LaneIndex
-    lanes: list[LaneIndex]
-    option: RoadOption
-    points: np.ndarray  # (K, 2) centre line samples
-
-
 _COMPASS = ("E", "NE", "N", "NW", "W", "SW", "S", "SE")
 
 
@@ -179,14 +92,6 @@ def road_priority(speed: float) -> int:
 def compass(yaw: float) -> str:
     """Eight-point compass name of a direction (E = +x, N = +y)."""
     return _COMPASS[int(round(wrap_angle(yaw) / (math.pi / 4))) % 8]
-
-
-def classify_turn(yaw_in: float, yaw_out: float) -> RoadOption:
-    """LEFT / RIGHT / STRAIGHT of a heading change (|change| < 30 deg: straight)."""
-    d = wrap_angle(yaw_out - yaw_in)
-    if abs(d) < math.radians(30):
-        return RoadOption.STRAIGHT
-    return RoadOption.LEFT if d > 0 else RoadOption.RIGHT
 
 
 class NetworkBuilder:
@@ -203,7 +108,6 @@ class NetworkBuilder:
         self.arms: dict[str, list[Arm]] = {j: [] for j in self.jspecs}
         self.road_paths: dict[str, Path] = {}
         self.road_arms: dict[str, tuple[Arm, Arm]] = {}
-        self.connectors: list[Connector] = []
 
     # -- geometry of arms -------------------------------------------------------------
     def _make_arms(self) -> None:
@@ -379,9 +283,6 @@ class NetworkBuilder:
                                     road_priority(a.road.speed))[0]
             self.successors[a.in_lanes[i]].append(lanes[0])
             self.successors[lanes[-1]].append(b.out_lanes[j])
-            pts = np.concatenate([pc.sample(0.5) for pc in path])
-            self.connectors.append(Connector(jname, a, b, a.in_lanes[i], b.out_lanes[j], lanes,
-                                             option, pts))
 
     def build(self) -> NetworkBuilder:
         """Lay arms, roads and connectors; returns self."""

@@ -22,8 +22,8 @@ from dataclasses import replace
 from harness.world.layout import JunctionControl as JC
 from harness.world.map import TownMap
 from harness.world.towns.assemble import assemble
-from harness.world.towns.builder import KMH, JunctionSpec, RoadSpec
 from harness.world.towns.grid import grid_recipe, jname
+from harness.world.towns.specs import KMH, JunctionSpec, RoadSpec
 
 
 def street(n: int = 1, kmh: float = 30.0, **kw) -> RoadSpec:

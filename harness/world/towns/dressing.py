@@ -16,9 +16,10 @@ import numpy as np
 from harness.world.geometry import band_polygon, convex_polygons_overlap, obb_corners
 from harness.world.layout import Area, LaneIndex, LaneMarking, MarkingKind
 from harness.world.spatial import BoxGrid
-from harness.world.towns.builder import NetworkBuilder, RoadSpec
+from harness.world.towns.builder import NetworkBuilder
 from harness.world.towns.furniture import CROSSWALK_WIDTH, Furniture, has_crosswalk
 from harness.world.towns.paths import offset_path, path_length, sample_path, trim_path
+from harness.world.towns.specs import RoadSpec
 
 SIDEWALK_HEIGHT = 0.15
 SPAWN_SPACING = 12.0

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import replace
 
 from harness.world.layout import JunctionControl
-from harness.world.towns.builder import JunctionSpec, RoadSpec
+from harness.world.towns.specs import JunctionSpec, RoadSpec
 
 
 def jname(i: int, j: int) -> str:

@@ -11,8 +11,8 @@ from __future__ import annotations
 from harness.world.layout import JunctionControl as JC
 from harness.world.map import TownMap
 from harness.world.towns.assemble import assemble
-from harness.world.towns.builder import KMH, JunctionSpec, RoadSpec
 from harness.world.towns.grid import grid_recipe, jname
+from harness.world.towns.specs import KMH, JunctionSpec, RoadSpec
 
 
 def country(name: str, a: str, b: str, via, kmh: float = 60.0) -> RoadSpec:

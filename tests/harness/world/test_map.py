@@ -167,3 +167,27 @@ def test_highway_median_is_not_drivable():
     assert m.speed_limit(q.lane_index) == pytest.approx(90 / 3.6)
     assert any(abs(a.polygon[:, 1].mean() - 150.0) < 0.5 and a.height > 0
                for a in m.layers.unavailable)
+
+
+def test_lane_index_is_local_not_a_scan():
+    """lane_at examines only the lanes registered in the query's grid cell: on the
+    largest town that is a handful out of hundreds, and the answer equals the
+    brute-force closest lane."""
+    from harness.world.map import _local
+    from harness.world.towns import get_town
+
+    m = get_town("town09")
+    grid = m._lane_grid
+    rng = np.random.default_rng(3)
+    pts = m.spawn_points[rng.integers(len(m.spawn_points), size=300), :2]
+    pts = pts + rng.normal(0.0, 1.0, pts.shape)
+    counts = [len(grid.cell_candidates(x, y)) for x, y in pts]
+    assert len(m.lane_indices) > 600 and max(counts) <= 40 and np.mean(counts) < 12
+    for x, y in pts[:60]:
+        brute = min(range(len(m.lane_indices)), key=lambda k: (
+            lambda s, lat, _h, _w, ln: abs(lat) + max(s - ln, 0) + max(-s, 0))(
+                *_local(m._params[k], x, y)))
+        q = m.lane_at((x, y))
+        s, lat, _, _, ln = _local(m._params[brute], x, y)
+        assert abs(q.lateral) + max(q.s - m.lane(q.lane_index).length, 0) + max(-q.s, 0) == (
+            pytest.approx(abs(lat) + max(s - ln, 0) + max(-s, 0)))
