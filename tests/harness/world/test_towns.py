@@ -9,7 +9,12 @@ from collections import deque
 import numpy as np
 import pytest
 
-from harness.world.geometry import polylines_intersect, wrap_angle
+from harness.world.geometry import (
+    obb_corners,
+    point_in_polygon,
+    polylines_intersect,
+    wrap_angle,
+)
 from harness.world.layout import JunctionControl, MarkingKind
 from harness.world.towns import TOWN_NAMES, get_town
 from harness.world.towns.catalog import RECIPES
@@ -184,14 +189,22 @@ def test_spawns_parking_sidewalks(name):
         q = m.lane_at((x, y), heading=yaw)
         # beside the outer lane: centre 3 m right of the lane centre (1.75 + 1.25)
         assert q.lateral == pytest.approx(-3.0) and not m.is_drivable((x, y))
+        for corner in obb_corners(x, y, yaw, 5.0, 2.0):  # a parked car stays off the lanes
+            assert not m.is_drivable(corner)
+    for rec in m.traffic_lights + m.stop_signs:  # poles stand beside the road
+        assert not m.is_drivable(rec.position[:2])
     g = m.sidewalk_graph
     assert g.edges.shape[1] == 2 and g.edge_crosswalk.shape == (len(g.edges),)
     assert set(g.edge_crosswalk[g.edge_crosswalk >= 0].tolist()) == set(range(len(m.crosswalks)))
     for node in g.nodes:
         assert not m.is_drivable(node)
     for (a, b), cw in zip(g.edges, g.edge_crosswalk):
-        if cw < 0:  # sidewalk edges do not cut across the carriageway
-            assert not m.is_drivable(0.5 * (g.nodes[a] + g.nodes[b]))
+        for u in (0.1, 0.3, 0.5, 0.7, 0.9):
+            p = g.nodes[a] + u * (g.nodes[b] - g.nodes[a])
+            if cw < 0:  # sidewalk edges never cut across the carriageway
+                assert not m.is_drivable(p)
+            else:  # crossings stay on their crosswalk
+                assert point_in_polygon(p, m.crosswalks[cw].polygon) or not m.is_drivable(p)
     adj = {i: set() for i in range(len(g.nodes))}
     for a, b in g.edges:
         adj[a].add(b)
