@@ -92,7 +92,12 @@ class GroundWindow:
 
     def lookup(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Materials (uint8, shape of ``x``) at world points; NONE outside the window."""
-        return self.lookup_cells(x, y)[0]
+        j = np.floor((x - self.x0) * (1.0 / self.res)).astype(np.int32)
+        i = np.floor((y - self.y0) * (1.0 / self.res)).astype(np.int32)
+        h, w = self.raster.shape
+        inside = (i >= 0) & (i < h) & (j >= 0) & (j < w)
+        return np.where(inside, self.raster[i.clip(0, h - 1), j.clip(0, w - 1)],
+                        np.uint8(Material.NONE)).astype(np.uint8)
 
     def lookup_cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Materials and integer world cell ids (int64, for world-anchored textures)."""

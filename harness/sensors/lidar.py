@@ -12,10 +12,12 @@ Per sweep, with no Python loop over rays:
    expanded to (column, primitive) pairs;
 2. per pair, the 2-D ray is cut with the box (slab method) or the wall
    segment, giving the horizontal entry/exit distances ``[r_in, r_out]``;
-3. per pair and channel, the 3-D ray ``z = h + r tan(e)`` is cut with the
-   primitive's height range ``[z0, z1]`` (this hits box tops exactly);
-4. the nearest of all pairs (``np.minimum.reduceat`` per column) and the
-   ground plane (``r = h / tan(-e)``) wins: occlusion is exact;
+3. per pair, only the channels whose ``tan(e)`` can reach the primitive's
+   height range ``[z0, z1]`` within ``[r_in, r_out]`` (an interval, found by
+   ``searchsorted``) are cut exactly with ``z = h + r tan(e)`` (this hits box
+   tops exactly);
+4. the nearest of all candidates (``np.minimum.at`` per ray) and the ground
+   plane (``r = h / tan(-e)``) wins: occlusion is exact;
 5. intensity = reflectivity * exp(-attenuation * distance); the weather
    adds range noise and drops points (seeded).
 
@@ -83,6 +85,7 @@ class LidarModel:
         self.g_x = (np.repeat(ca, nc)[g] * self.best0[g]).astype(np.float64)
         self.g_y = (np.repeat(sa, nc)[g] * self.best0[g]).astype(np.float64)
         self.inv_te = (1.0 / self.tan_e).astype(np.float32)
+        self._neg_tan = -self.tan_e  # ascending: channels go from the top laser down
 
     def _pose(self, scene: Scene) -> tuple[float, float, float]:
         e = scene.ego
@@ -167,32 +170,13 @@ class LidarModel:
         sx, sy, psi = self._pose(scene)
         hits = [self._box_hits(scene, sx, sy, psi), self._wall_hits(scene, sx, sy, psi)]
         col, r_in, r_out, z0, z1, sem, refl = (np.concatenate(x) for x in zip(*hits))
-        nc = len(self.elev)
         best = self.best0.copy()  # (K*C,) horizontal range of the nearest surface
         n = best.shape[0]
         label = np.zeros(n, np.uint8)
         reflect = np.zeros(n, np.float32)
         is_obj = np.zeros(n, bool)
         if len(col):
-            order = np.argsort(col, kind="stable")
-            col = col[order]
-            za = ((z0[order] - self.h).astype(np.float32))[:, None] * self.inv_te
-            zb = ((z1[order] - self.h).astype(np.float32))[:, None] * self.inv_te
-            lo = np.maximum(np.minimum(za, zb), r_in[order].astype(np.float32)[:, None])
-            np.maximum(lo, 0.0, out=lo)
-            hi = np.minimum(np.maximum(za, zb), r_out[order].astype(np.float32)[:, None])
-            r = np.where(lo <= hi, lo, np.float32(np.inf))  # (P, C)
-            starts = np.flatnonzero(np.r_[True, col[1:] != col[:-1]])
-            rmin = np.minimum.reduceat(r, starts, axis=0)  # (U, C)
-            flat = (col[starts] * nc)[:, None] + np.arange(nc)
-            wins = rmin < best[flat]
-            best[flat[wins]] = rmin[wins]
-            group = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(col)]))
-            pw, cw = np.nonzero((r == rmin[group]) & wins[group])
-            fi = col[pw] * nc + cw
-            label[fi] = sem[order][pw]
-            reflect[fi] = refl[order][pw]
-            is_obj[fi] = True
+            self._resolve(col, r_in, r_out, z0, z1, sem, refl, best, label, reflect, is_obj)
         gsel = ~is_obj[self.g_idx]
         gi = self.g_idx[gsel]
         if len(gi):
@@ -204,6 +188,37 @@ class LidarModel:
         dist = best * self.inv_cos
         idx = np.flatnonzero(dist <= self.params.range)
         return self._emit(idx, dist[idx], label, reflect, look, rng)
+
+    def _resolve(self, col: np.ndarray, r_in: np.ndarray, r_out: np.ndarray, z0: np.ndarray,
+                 z1: np.ndarray, sem: np.ndarray, refl: np.ndarray, best: np.ndarray,
+                 label: np.ndarray, reflect: np.ndarray, is_obj: np.ndarray) -> None:
+        """Cut every (column, primitive) pair with the channels that can reach its height
+        range and keep the nearest surface per ray (in place on the flat ray arrays)."""
+        nc = len(self.elev)
+        dz0, dz1 = z0 - self.h, z1 - self.h
+        rin = np.maximum(r_in, 1e-3)
+        # tan(e) of the rays that can meet [z0, z1] somewhere in [r_in, r_out]: an interval
+        t_lo = np.minimum(dz0 / rin, dz0 / r_out)
+        t_hi = np.maximum(dz1 / rin, dz1 / r_out)
+        c0 = np.searchsorted(self._neg_tan, -t_hi, "left")
+        c1 = np.searchsorted(self._neg_tan, -t_lo, "right")
+        cnt = np.maximum(c1 - c0, 0)
+        pair = np.repeat(np.arange(len(col)), cnt)
+        ch = np.repeat(c0, cnt) + np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        it = self.inv_te[ch]
+        za = dz0[pair].astype(np.float32) * it
+        zb = dz1[pair].astype(np.float32) * it
+        lo = np.maximum(np.maximum(np.minimum(za, zb), r_in[pair].astype(np.float32)), 0.0)
+        hi = np.minimum(np.maximum(za, zb), r_out[pair].astype(np.float32))
+        ok = lo <= hi
+        ray = col[pair[ok]] * nc + ch[ok]
+        r = lo[ok]
+        np.minimum.at(best, ray, r)
+        win = r == best[ray]
+        ray, src = ray[win], pair[ok][win]
+        label[ray] = sem[src]
+        reflect[ray] = refl[src]
+        is_obj[ray] = True
 
     def _emit(self, idx: np.ndarray, d: np.ndarray, label: np.ndarray, reflect: np.ndarray,
               look: Look | None, rng: np.random.Generator | None) -> LidarSweep:
@@ -218,6 +233,6 @@ class LidarModel:
             keep = rng.random(d.shape) >= drop
             idx, d = idx[keep], d[keep]
         pts = np.empty((len(d), 4), np.float32)
-        pts[:, :3] = self.dirs[idx] * d[:, None]
+        pts[:, :3] = np.take(self.dirs, idx, axis=0) * d[:, None]
         pts[:, 3] = reflect[idx] * np.exp(np.float32(-p.atmosphere_attenuation_rate) * d)
         return LidarSweep(pts, label[idx])

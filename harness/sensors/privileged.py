@@ -25,7 +25,7 @@ import numpy as np
 
 from harness.sensors.ground import PAINT_MATERIALS, ROAD_MATERIALS, Material
 from harness.sensors.scene import town_scene
-from harness.world.layout import DenseRoute, LaneIndex, LightState, StopLine
+from harness.world.layout import DenseRoute, LaneIndex, LightState, StopLine, TrafficLight
 from harness.world.state import ActorClass, EgoState, WorldState
 
 BEV_CHANNELS = ("road", "lane_line", "unavailable")
@@ -187,7 +187,7 @@ def hazard_ahead(state: WorldState, town_map: Any, route: DenseRoute | None = No
         for sl in getattr(ctrl, "stop_lines", ()):
             d = base + sl.s
             if sl.lane_index == li and -0.5 <= d <= lookahead:
-                if hasattr(ctrl, "group"):
+                if isinstance(ctrl, TrafficLight):
                     st = state.lights.get(ctrl.id, LightState.OFF)
                     return Hazard(HazardKind.TRAFFIC_LIGHT, ctrl.id, st, d, sl)
                 return Hazard(HazardKind.STOP_SIGN, ctrl.id, None, d, sl)

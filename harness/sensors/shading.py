@@ -126,10 +126,11 @@ def render_rgb(cam: CameraModel, r: Raster, look: Look, ego: EgoState,
     gi = cam.ground_idx
     gsel = g[gi]
     gpix = gi[gsel]
-    if r.cell is not None:
-        cell = r.cell[gsel]
-        grain = f32(0.93) + f32(0.14 / 255.0) * (((cell * 2654435761) >> 13) & 255).astype(f32)
-        col[:, gpix] *= grain
+    if r.cell is not None:  # world-anchored asphalt grain, +-7 %
+        grain = np.ones(n, f32)
+        bits = ((r.cell[gsel] * 2654435761) >> 13) & 255
+        grain[gpix] = f32(0.93) + f32(0.14 / 255.0) * bits.astype(f32)
+        col *= grain
     with np.errstate(divide="ignore"):
         depth = np.where(r.inv_depth > 0, f32(1.0) / r.inv_depth, f32(0.0)).astype(f32)
     emis = np.zeros(n, bool)
