@@ -155,7 +155,9 @@ class AutonomousAgent(abc.ABC):
         predictions: optional, set it in ``run_step`` to publish forecasts of other
             vehicles for the closed-loop prediction metric: ``{actor_id: (times, xy)}``,
             ``times`` (T,) absolute simulation s, ``xy`` (T, 2) world m. The runner reads
-            it after every ``run_step`` (``None``: nothing published this tick).
+            it after every ``run_step`` and clears it (``None``: nothing published).
+        plan: optional, the ego's planned trajectory, (T, 2) world positions in m, for
+            the ``--record`` video (read every tick, never cleared).
         _global_plan: the downsampled GPS plan (``list[GpsPoint]``), after
             :meth:`set_global_plan`.
         _global_plan_world_coord: the downsampled world plan (``list[PlanPoint]``).
@@ -169,6 +171,7 @@ class AutonomousAgent(abc.ABC):
     def __init__(self) -> None:
         self.track = Track.SENSORS
         self.predictions: dict[int, Any] | None = None
+        self.plan: Any = None
         self._global_plan: list[GpsPoint] | None = None
         self._global_plan_world_coord: list[PlanPoint] | None = None
         self.wallclock_t0: float | None = None

@@ -3,6 +3,7 @@
     ib-eval --suite smoke --agent expert
     ib-eval --suite longest6-like --agent interactionnet --workers 2 --repetitions 3
     ib-eval --routes my_routes.json --agent path/to/my_agent.py:MyAgent --junit junit.xml
+    ib-eval --suite smoke --agent expert --record          # + <out>/videos/<id>_rep<k>.mp4
 
 Exit codes: 0 the suite ran (route failures are records, not process failures); 1
 ``--fail-under`` was not met (after every file was written); 2 bad input, reported in one
@@ -106,6 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fail-on", metavar="KINDS",
                    help="JUnit: also fail records with these infractions "
                         "(comma-separated keys, or all)")
+    p.add_argument("--record", action="store_true",
+                   help="write one video per route record to <out>/videos/")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -181,7 +184,8 @@ def _plan(argv: list[str] | None) -> _Plan:
     _writable_dir(out, "--out")
     episode = EpisodeConfig(agent=agent, agent_config=args.agent_config,
                             step_timeout_s=args.step_timeout, profile=profile,
-                            seed_offset=args.seed, log_dir=str(out / "logs"))
+                            seed_offset=args.seed, log_dir=str(out / "logs"),
+                            video_dir=str(out / "videos") if args.record else None)
     pool = PoolConfig(workers=args.workers, backend=Backend(args.backend),
                       ray_address=args.ray_address)
     spec = RunSpec(suite=suite, agent_name=label, out_dir=out, profile=profile,

@@ -56,6 +56,8 @@ class EpisodeConfig:
         seed_offset: added to every route seed (``--seed``); repetition k of a route runs
             with ``route.seed + seed_offset + k``.
         log_dir: where per-record logs go; None keeps no logs.
+        video_dir: ``--record``: one video per record goes here (``<route_id>_rep<k>.mp4``,
+            :class:`harness.runner.recorder.RouteRecorder`); None records nothing.
         world: the world configuration.
         progress_period_s: wall time between progress reports, s.
         max_game_s: a safety stop: a route still running after this much simulation time
@@ -70,6 +72,7 @@ class EpisodeConfig:
     profile: str | None = None
     seed_offset: int = 0
     log_dir: str | None = None
+    video_dir: str | None = None
     world: WorldConfig = field(default_factory=WorldConfig)
     progress_period_s: float = 0.5
     max_game_s: float = 3600.0
@@ -164,6 +167,8 @@ class _Episode:
         self.agent: AutonomousAgent | None = None
         self.world = self.rig = self.criteria = self.state = None
         self.events: list = []  # the route's scenario events (harness.world.scenarios)
+        self.recorder = None
+        self.seen: tuple[dict, dict | None] = ({}, None)  # last input_data, predictions
         self.t0 = time.perf_counter()
         self.last_report = self.t0
 
@@ -245,33 +250,66 @@ class _Episode:
         except InvalidControlError as e:
             raise _Abort(RouteStatus.AGENT_CRASHED,
                          f"run_step returned an invalid control at t={t:.2f} s: {e}") from None
-        self._take_predictions(t)
+        self.seen = (input_data, self._take_predictions(t))
         return control
 
-    def _take_predictions(self, t: float) -> None:
+    def _take_predictions(self, t: float) -> dict | None:
         published = getattr(self.agent, "predictions", None)
         if published is None:
-            return
+            return None
         self.agent.predictions = None
         try:
-            self.samples.add_predictions(t, validate_predictions(published), self.state)
+            predictions = validate_predictions(published)
         except ValueError as e:
             self.log.write(f"t={t:.2f} s: predictions ignored: {e}")
+            return None
+        self.samples.add_predictions(t, predictions, self.state)
+        return predictions
 
     def _tick(self, control) -> RouteStatus | None:
         try:
             self.state = self.world.step(control)
-            _, status = self.criteria.update(self.state)
+            new, status = self.criteria.update(self.state)
         except Exception as e:
             raise _Abort(RouteStatus.SIMULATION_CRASHED,
                          f"world tick failed at t={self.state.t:.2f} s: {_describe(e)}\n"
                          + traceback.format_exc()) from None
         self.samples.add_state(self.state)
+        self._record(new)
         if status is None and self.state.t >= self.config.max_game_s:
             raise _Abort(RouteStatus.SIMULATION_CRASHED,
                          f"the route still ran after {self.config.max_game_s:g} s of "
                          "simulation time (safety stop)")
         return status
+
+    def _start_recorder(self) -> None:
+        if self.config.video_dir is None:
+            return
+        from harness.runner.recorder import RouteRecorder
+
+        seed = self.route.seed + self.config.seed_offset + self.task.repetition
+        try:
+            self.recorder = RouteRecorder(
+                Path(self.config.video_dir) / f"{self.task.name}.mp4",
+                fps=round(1.0 / self.config.world.dt), town_map=self.world.map,
+                route=self.world.route, weather=self.route.weather,
+                daytime=self.route.daytime, seed=seed)
+        except Exception as e:  # a broken video never fails the route
+            self.log.write(f"recording disabled: {_describe(e)}")
+
+    def _record(self, new_events) -> None:
+        if self.recorder is None:
+            return
+        input_data, predictions = self.seen
+        plan = getattr(self.agent, "plan", None)
+        try:
+            self.recorder.add(self.state, input_data, predictions, plan, new_events,
+                              float(self.criteria.route_completion))
+        except Exception as e:  # a broken video never fails the route
+            self.log.write(f"recording stopped at t={self.state.t:.2f} s: {_describe(e)}\n"
+                           + traceback.format_exc())
+            self.recorder.abort()
+            self.recorder = None
 
     def _maybe_report(self) -> None:
         now = time.perf_counter()
@@ -288,6 +326,7 @@ class _Episode:
         try:
             self._start_world()
             self._start_agent()
+            self._start_recorder()
             self.samples.add_state(self.state)
             while True:
                 control = self._act(self._sense())
@@ -300,6 +339,8 @@ class _Episode:
             self.log.write(message)
         finally:
             self._destroy_agent()
+            if self.recorder is not None:
+                self.recorder.close()
         if self.world is None or self.criteria is None:
             return failed_result(self.task, status, message.splitlines()[0],
                                  time.perf_counter() - self.t0)

@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from metrics.extras import prediction_errors
-
 _DIGITS = 6
 """Decimals kept in the JSON samples (1 micro-unit: far below any metric's resolution)."""
+_EPS = 1e-6
+"""Time tolerance at the ends of a track, s (:func:`metrics.extras.prediction_errors`)."""
 
 
 class Samples:
@@ -66,17 +66,38 @@ class Samples:
                                                      float(state.actors.y[i])))
 
     def prediction_summary(self) -> dict[str, Any]:
-        """``{"ade": [...], "fde": [...], "n_incomplete": n}`` over every prediction."""
-        ade, fde, incomplete = [], [], 0
-        for actor_id, times, xy in self.predictions:
+        """``{"ade": [...], "fde": [...], "n_incomplete": n}`` over every prediction.
+
+        The same numbers as :func:`metrics.extras.score_predictions` (each prediction
+        scored by :func:`metrics.extras.prediction_errors`: linear interpolation in the
+        actor's track, incomplete when its horizon leaves the track), vectorised over
+        the predictions of each actor with one horizon length: an agent publishing every
+        tick makes ~10^5 predictions per route.
+        """
+        groups: dict[tuple[int, int], list[int]] = {}
+        for k, (actor_id, times, _) in enumerate(self.predictions):
+            groups.setdefault((actor_id, len(times)), []).append(k)
+        ade = np.full(len(self.predictions), np.nan)
+        fde = np.full(len(self.predictions), np.nan)
+        for (actor_id, horizon), ks in groups.items():
             track_t, track_xy = self.tracks.get(actor_id, ([], []))
-            err = prediction_errors(times, xy, track_t, np.asarray(track_xy).reshape(-1, 2))
-            if err is None:
-                incomplete += 1
+            if horizon == 0 or not track_t:
                 continue
-            ade.append(round(float(err[0]), _DIGITS))
-            fde.append(round(float(err[1]), _DIGITS))
-        return {"ade": ade, "fde": fde, "n_incomplete": incomplete}
+            tt = np.asarray(track_t)  # (M,)
+            txy = np.asarray(track_xy).reshape(-1, 2)  # (M, 2)
+            pt = np.stack([self.predictions[k][1] for k in ks])  # (K, T)
+            pxy = np.stack([self.predictions[k][2] for k in ks])  # (K, T, 2)
+            ok = (pt.min(axis=1) >= tt[0] - _EPS) & (pt.max(axis=1) <= tt[-1] + _EPS)  # (K,)
+            ax = np.interp(pt.ravel(), tt, txy[:, 0]).reshape(pt.shape)
+            ay = np.interp(pt.ravel(), tt, txy[:, 1]).reshape(pt.shape)
+            err = np.linalg.norm(pxy - np.stack([ax, ay], axis=-1), axis=-1)  # (K, T)
+            idx = np.asarray(ks)[ok]
+            ade[idx] = err[ok].mean(axis=1)
+            fde[idx] = err[ok, -1]
+        done = ~np.isnan(ade)
+        return {"ade": [round(float(v), _DIGITS) for v in ade[done]],
+                "fde": [round(float(v), _DIGITS) for v in fde[done]],
+                "n_incomplete": int((~done).sum())}
 
     def extras(self) -> dict[str, Any]:
         """The JSON-safe extras of the record."""

@@ -106,3 +106,25 @@ class SlowStraight(Straight):
     def run_step(self, input_data, timestamp):
         time.sleep(0.005)
         return super().run_step(input_data, timestamp)
+
+
+class ConstantVelocityPredictor(Straight):
+    """Privileged; publishes a constant-velocity forecast (0.5 .. 2 s) of every vehicle."""
+
+    def setup(self, path_to_conf_file):
+        self.track = Track.PRIVILEGED
+        self.published = 0
+
+    def run_step(self, input_data, timestamp):
+        import numpy as np
+
+        view = input_data["privileged"][1]
+        o = view.objects
+        horizon = np.array([0.5, 1.0, 1.5, 2.0])
+        self.predictions = {
+            int(o.ids[i]): (timestamp + horizon,
+                            np.stack([o.x[i] + o.vx[i] * horizon, o.y[i] + o.vy[i] * horizon], 1))
+            for i in range(len(o.ids))
+            if o.cls[i] == 0 and math.hypot(o.x[i] - view.ego.x, o.y[i] - view.ego.y) < 40.0}
+        self.published += len(self.predictions)
+        return super().run_step(input_data, timestamp)

@@ -83,3 +83,23 @@ def test_hanging_run_step_times_out(straight_route, tmp_path):
 def test_sensor_agent_gets_its_sensors_and_the_plan(straight_route, tmp_path):
     r = _run(straight_route, "SpeedReader", tmp_path)
     assert r.status is RouteStatus.COMPLETED, r.extras.get("failure")
+
+
+def test_record_writes_a_video_of_the_record(straight_route, tmp_path):
+    import cv2
+
+    r = _run(straight_route, "RaiseInRunStep", tmp_path, video_dir=str(tmp_path / "videos"))
+    assert r.status is RouteStatus.AGENT_CRASHED  # after 1 s: 20 ticks, 20 frames
+    videos = list((tmp_path / "videos").iterdir())
+    assert [v.name for v in videos] == ["0_rep0.mp4"]
+    cap = cv2.VideoCapture(str(videos[0]))
+    assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == 20
+    cap.release()
+
+
+def test_published_predictions_are_scored_in_closed_loop(straight_route, tmp_path):
+    r = _run(straight_route, "ConstantVelocityPredictor", tmp_path)
+    s = r.extras["summary"]
+    assert s["n_predictions"] > 100
+    # constant velocity over 0.5-2 s: small errors, growing with the horizon
+    assert 0.0 < s["ade_m"] < s["fde_m"] < 5.0
