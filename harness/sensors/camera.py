@@ -39,7 +39,7 @@ SHIFT = 3
 """Fractional bits of the polygon vertices given to OpenCV."""
 SMALL_FACE_PX = 400
 """Faces whose pixel box is at most this many pixels are rasterised in one vectorised batch
-(pixel-centre sampling); larger ones one by one with ``cv2.fillConvexPoly``."""
+(edge functions); larger ones one by one with ``cv2.fillConvexPoly``."""
 
 
 class FaceKind:
@@ -281,7 +281,8 @@ class CameraModel:
         area = (box[:, 1] - box[:, 0]).clip(0) * (box[:, 3] - box[:, 2]).clip(0)
         small = good & ~clip & (area > 0) & (area <= SMALL_FACE_PX)
         if small.any():
-            self._draw_small(np.flatnonzero(small), u, v, a, b, c0, box, inv2, face2)
+            sel = np.flatnonzero(small)
+            self._draw_small(sel, faces.count[sel], u, v, a, b, c0, box, inv2, face2)
         x0, x1, y0, y1 = (box[:, k].tolist() for k in range(4))
         ok = (good & ~small).tolist()
         clip_l = clip.tolist()
@@ -322,11 +323,11 @@ class CameraModel:
             np.copyto(face2[ya:yb, xa:xb], i, where=m)
             mask_full[ya:yb, xa:xb] = 0
 
-    def _draw_small(self, idx: np.ndarray, u: np.ndarray, v: np.ndarray, a: np.ndarray,
-                    b: np.ndarray, c0: np.ndarray, box: np.ndarray, inv2: np.ndarray,
-                    face2: np.ndarray) -> None:
-        """Small faces in one batch: pixel-centre coverage by edge functions, exact
-        plane depth, z-test by ``np.maximum.at``. Same geometry as the loop."""
+    def _draw_small(self, idx: np.ndarray, count: np.ndarray, u: np.ndarray, v: np.ndarray,
+                    a: np.ndarray, b: np.ndarray, c0: np.ndarray, box: np.ndarray,
+                    inv2: np.ndarray, face2: np.ndarray) -> None:
+        """Small faces in one batch: coverage by edge functions (conservative, as the
+        loop's cv2 fill), exact plane depth, z-test by ``np.maximum.at``."""
         bx = box[idx]
         w = bx[:, 1] - bx[:, 0]
         n = w * (bx[:, 3] - bx[:, 2])
@@ -336,12 +337,23 @@ class CameraModel:
         px = np.repeat(bx[:, 0], n) + local % ww
         py = np.repeat(bx[:, 2], n) + local // ww
         uc, vc = px + 0.5, py + 0.5
-        fu, fv = u[fid], v[fid]  # (P, 8) polygon vertices of each pixel's face
-        eu, ev = np.roll(fu, -1, axis=1) - fu, np.roll(fv, -1, axis=1) - fv
-        edge = (uc[:, None] - fu) * ev - (vc[:, None] - fv) * eu  # (P, 8)
-        area2 = (fu * np.roll(fv, -1, axis=1) - fv * np.roll(fu, -1, axis=1)).sum(1)
-        edge *= -np.sign(area2)[:, None]  # interior: (b - a) x (p - a) has the sign of the area
-        inside = (edge >= 0).all(1)
+        # edge functions E_k = A_k u + B_k v + C_k >= 0 inside, per face (F, 8)
+        kmax = int(count.max())
+        k = np.arange(kmax)[None, :]
+        nxt = np.where(k + 1 < count[:, None], k + 1, 0)  # (F, kmax): polygon closes to vertex 0
+        fu, fv = u[idx, :kmax], v[idx, :kmax]
+        nu, nv = np.take_along_axis(u[idx], nxt, 1), np.take_along_axis(v[idx], nxt, 1)
+        real = k < count[:, None]  # edges beyond a polygon's vertex count are padding
+        sign = -np.sign(np.where(real, fu * nv - fv * nu, 0.0).sum(1))[:, None]  # orientation
+        ea = np.where(real, sign * (nv - fv), 0.0)
+        eb = np.where(real, -sign * (nu - fu), 0.0)
+        # conservative like cv2's fill (which draws the outline too): a pixel counts when
+        # its square reaches the half-plane, so sub-pixel poles stay visible
+        ec = np.where(real, -(ea * fu + eb * fv) + 0.5 * (np.abs(ea) + np.abs(eb)), 1.0)
+        slot = np.repeat(np.arange(len(idx)), n)  # face slot of each pixel
+        inside = np.ones(len(uc), bool)
+        for j in range(kmax):
+            inside &= ea[slot, j] * uc + eb[slot, j] * vc + ec[slot, j] >= 0
         zi = (a[fid] * uc + b[fid] * vc + c0[fid]).astype(np.float32)
         flat = py * self.width + px
         inv, face = inv2.reshape(-1), face2.reshape(-1)

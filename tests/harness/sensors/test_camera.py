@@ -121,3 +121,28 @@ def test_camera_yaw_and_resolution_follow_the_declaration():
     cols = np.nonzero(sem == S.VEHICLE)[1]
     assert abs(cols.mean() - 32) < 4  # the car is on the left camera's axis
     assert intrinsics(64, 32, 120)[0, 0] == pytest.approx(left.f)
+
+
+def test_batched_small_faces_match_the_per_face_path(monkeypatch):
+    """Faces up to SMALL_FACE_PX pixels go through the vectorised path; it must agree
+    with the cv2.fillConvexPoly path to within a pixel's edge, with identical depths."""
+    import harness.sensors.camera as camera_mod
+    from harness.sensors.synthetic import street_map
+
+    cam = camera(fov=120.0)
+    town = TownScene(street_map())
+    rows = [(k, CAR, 20.0 + 9 * k, (-1) ** k * 2.0, 0.4 * k, 4.5, 1.9, 1.5) for k in range(1, 9)]
+    rows.append((20, PED, 30.0, 6.0, 0.0, 0.5, 0.5, 1.8))
+    st = state(ego(0, -1.75, 0), rows)
+    r_batch = cam.rasterize(build_scene(st, town))
+    monkeypatch.setattr(camera_mod, "SMALL_FACE_PX", 0)
+    r_loop = cam.rasterize(build_scene(st, town))
+    a, b = cam.semantic(r_batch), cam.semantic(r_loop)
+    for cls in (S.VEHICLE, S.PEDESTRIAN, S.TRAFFIC_SIGN, S.POLE, S.TRAFFIC_LIGHT):
+        ma, mb = (a == cls).astype(np.uint8), (b == cls).astype(np.uint8)
+        assert ma.sum() > 0 or cls in (S.TRAFFIC_LIGHT,)
+        grow = np.ones((3, 3), np.uint8)
+        assert (ma <= cv2.dilate(mb, grow)).all() and (mb <= cv2.dilate(ma, grow)).all(), cls
+    both = (r_batch.face >= 0) & (r_batch.face == r_loop.face)
+    assert both.sum() > 100
+    assert np.allclose(r_batch.inv_depth[both], r_loop.inv_depth[both], rtol=1e-5)
