@@ -385,10 +385,40 @@ class Planner:
         k = int(np.argmax(hit.any(axis=0)))  # first conflicting step
         who = int(a.id[int(np.argmax(hit[:, k]))])
         self.conflict = (who, float(k + 1) * c.forecast_dt, float(s_roll[k]))
-        d = float(s_roll[k]) - c.conflict_margin
-        if ego.speed < c.start_gate_speed and d < c.start_gate_distance:
-            d = 0.0  # do not set off towards a conflict close ahead
-        cons.add_stop(d, 0.0, c.comfort_decel, Reason.FORECAST, who)
+        for i in np.flatnonzero(hit.any(axis=1)):
+            ki = int(np.argmax(hit[i]))
+            d = self._conflict_distance(scene, s_ego, a, i, fb[i], float(s_roll[ki]))
+            if ego.speed < c.start_gate_speed and d < c.start_gate_distance:
+                d = 0.0  # do not set off towards a conflict close ahead
+            cons.add_stop(d, 0.0, c.comfort_decel, Reason.FORECAST, int(a.id[i]))
+
+    def _conflict_distance(self, scene: Scene, s_ego: float, a, i: int, future: np.ndarray,
+                           s_conflict: float) -> float:
+        """How far the ego centre may still go for a predicted conflict with actor
+        ``i`` of ``a`` (forecast boxes ``future``, (T, 5)), m.
+
+        An actor moving along the path (a leader) ends the rollout at the conflict
+        point ``s_conflict`` less a margin. One that crosses the path (a pedestrian
+        stepping out, a car from the side) must not find the ego *in its way*: the
+        ego front stops a gap before the first place where the actor's predicted
+        boxes meet the ego's corridor ahead.
+        """
+        c, ego = self.config, scene.ego
+        px, py, pyaw = path_poses(self.geometry, np.array([s_ego + s_conflict]), self.offset)
+        along = math.cos(float(a.yaw[i]) - float(pyaw[0]))
+        if along > 0.7 and a.cls[i] != ActorClass.PEDESTRIAN:
+            return s_conflict - c.conflict_margin
+        step = 1.0
+        ds = np.arange(-0.5 * ego.length + step, s_conflict + 0.5 * ego.length + step, step)
+        px, py, pyaw = path_poses(self.geometry, s_ego + 0.5 * ego.length + ds - 0.5 * step,
+                                  self.offset)
+        sweep = boxes(px, py, pyaw, step * 1.05, ego.width + 2 * c.corridor_margin)  # (K, 5)
+        met = boxes_overlap(sweep[None, :, :], future[:, None, :]).any(axis=0)  # (K,)
+        if not met.any():
+            return s_conflict - c.conflict_margin
+        free = float(ds[int(np.argmax(met))] - step)  # front-bumper distance to its path
+        gap = c.pedestrian_gap if a.cls[i] == ActorClass.PEDESTRIAN else c.conflict_margin
+        return free - gap
 
     def _update_creep(self, scene: Scene, forecast_binding: bool) -> None:
         c = self.config
