@@ -12,7 +12,9 @@ roundabout ring, do not: their cars follow each other by car following).
 holding a reservation for its connector; a reservation is granted when no conflicting
 connector is held, no earlier conflicting request is still waiting (first come, first
 served; a request waiting only for exit room holds nobody up) and the exit has room.
-Several vehicles may hold the same connector (a platoon).
+A reservation covers the vehicle's whole path through the box (a multi-piece turn, a
+roundabout ring) and shrinks behind it as it drives. Several vehicles may hold the same
+connector (a platoon); they follow each other by car following.
 Plain IDM on overlapping lanes lacks this and crashes inside the box.
 """
 
@@ -228,65 +230,91 @@ class LaneGraph:
 
 @dataclass(frozen=True)
 class Request:
-    """A vehicle asking to enter a junction on ``connector``.
+    """A vehicle asking to enter a junction along ``path``.
 
     Attributes:
-        vehicle_id: the requester. connector: the connector lane.
+        vehicle_id: the requester.
+        path: the consecutive connector lanes of the junction on its route (one for a
+            plain turn; several for a multi-piece turn or a roundabout ring).
         priority: (arrival time, id): lower goes first.
-        exit_ok: whether the exit lane has room for it.
+        exit_ok: whether the lane after the path has room for it.
     """
 
     vehicle_id: int
-    connector: LaneIndex
+    path: tuple[LaneIndex, ...]
     priority: tuple[float, int]
     exit_ok: bool
 
 
 class JunctionManager:
-    """Reservations of junction connectors (see the module docstring)."""
+    """Reservations of junction paths (see the module docstring).
+
+    A vehicle holds the part of its path it has not driven yet: pieces behind it are
+    released as it moves on, the rest when it leaves the junction.
+    """
 
     def __init__(self, graph: LaneGraph) -> None:
         self.graph = graph
         self._holders: dict[LaneIndex, list[int]] = {}
-        self._held: dict[int, LaneIndex] = {}
+        self._held: dict[int, tuple[LaneIndex, ...]] = {}
         self._pseudo: dict[LaneIndex, int] = {}
         self._requests: list[Request] = []
+        self._path_conflicts: dict[tuple[LaneIndex, ...], frozenset[LaneIndex]] = {}
 
-    def holder_of(self, vehicle_id: int) -> LaneIndex | None:
-        """The connector ``vehicle_id`` holds, or None."""
+    def path_conflicts(self, path: tuple[LaneIndex, ...]) -> frozenset[LaneIndex]:
+        """Connectors conflicting with any piece of ``path`` (its own pieces excluded)."""
+        got = self._path_conflicts.get(path)
+        if got is None:
+            found: set[LaneIndex] = set()
+            for c in path:
+                found |= self.graph.conflicts(c)
+            got = frozenset(found - set(path))
+            self._path_conflicts[path] = got
+        return got
+
+    def holder_of(self, vehicle_id: int) -> tuple[LaneIndex, ...] | None:
+        """The path ``vehicle_id`` holds, or None."""
         return self._held.get(vehicle_id)
 
     def holders(self, connector: LaneIndex) -> tuple[int, ...]:
         """Vehicles holding ``connector``, in grant order."""
         return tuple(self._holders.get(connector, ()))
 
-    def is_free_for(self, connector: LaneIndex, vehicle_id: int) -> bool:
-        """Whether no conflicting connector is held by anyone but ``vehicle_id``."""
-        for c in self.graph.conflicts(connector):
+    def is_free_for(self, path: tuple[LaneIndex, ...], vehicle_id: int) -> bool:
+        """Whether nobody but ``vehicle_id`` (nor the ego) holds a connector conflicting
+        with ``path``."""
+        for c in self.path_conflicts(path):
             if c in self._pseudo or any(h != vehicle_id for h in self._holders.get(c, ())):
                 return False
         return True
 
-    def occupy(self, vehicle_id: int, connector: LaneIndex) -> None:
-        """Record that ``vehicle_id`` is on ``connector`` (held whether granted or not)."""
+    def occupy(self, vehicle_id: int, path: tuple[LaneIndex, ...]) -> None:
+        """Record that ``vehicle_id`` holds ``path`` now (whether granted or forced, e.g.
+        a car already inside the box); pieces it held before and are not in it are freed."""
         held = self._held.get(vehicle_id)
-        if held == connector:
+        if held == path:
             return
         if held is not None:
-            self.release(vehicle_id)
-        self._held[vehicle_id] = connector
-        self._holders.setdefault(connector, []).append(vehicle_id)
+            for c in held:
+                if c not in path:
+                    self._drop(vehicle_id, c)
+        for c in path:
+            hs = self._holders.setdefault(c, [])
+            if vehicle_id not in hs:
+                hs.append(vehicle_id)
+        self._held[vehicle_id] = tuple(path)
 
-    def release(self, vehicle_id: int) -> None:
-        """Drop ``vehicle_id``'s reservation, if any."""
-        c = self._held.pop(vehicle_id, None)
-        if c is None:
-            return
+    def _drop(self, vehicle_id: int, c: LaneIndex) -> None:
         hs = self._holders.get(c, [])
         if vehicle_id in hs:
             hs.remove(vehicle_id)
         if not hs:
             self._holders.pop(c, None)
+
+    def release(self, vehicle_id: int) -> None:
+        """Drop ``vehicle_id``'s reservation, if any."""
+        for c in self._held.pop(vehicle_id, ()):
+            self._drop(vehicle_id, c)
 
     def set_pseudo_holds(self, holder_id: int, connectors) -> None:
         """This tick, connectors held by an actor outside the system (the ego)."""
@@ -297,21 +325,20 @@ class JunctionManager:
         self._requests.append(req)
 
     def grant(self) -> set[int]:
-        """Decide this tick's requests; returns the ids that hold their connector now."""
+        """Decide this tick's requests; returns the ids that hold their path now."""
         granted: set[int] = set()
-        waiting: list[LaneIndex] = []
+        waiting: set[LaneIndex] = set()
         for req in sorted(self._requests, key=lambda r: r.priority):
-            if self._held.get(req.vehicle_id) == req.connector:
+            if self._held.get(req.vehicle_id) == req.path:
                 granted.add(req.vehicle_id)
                 continue
             if not req.exit_ok:
                 continue  # not ready: it does not hold up later requests
-            conflicts = self.graph.conflicts(req.connector)
-            if (not self.is_free_for(req.connector, req.vehicle_id)
-                    or any(w in conflicts for w in waiting)):
-                waiting.append(req.connector)
+            if (not self.is_free_for(req.path, req.vehicle_id)
+                    or not waiting.isdisjoint(self.path_conflicts(req.path))):
+                waiting.update(req.path)
                 continue
-            self.occupy(req.vehicle_id, req.connector)
+            self.occupy(req.vehicle_id, req.path)
             granted.add(req.vehicle_id)
         self._requests = []
         return granted

@@ -26,7 +26,13 @@ from highway_env.road.road import Road
 from harness.world.collisions import Box, boxes_overlap, close_pairs
 from harness.world.config import WorldConfig
 from harness.world.junctions import JunctionManager, LaneGraph
-from harness.world.vehicles import BackgroundVehicle, LaneOccupancy, Occupant, TickContext
+from harness.world.vehicles import (
+    BackgroundVehicle,
+    LaneOccupancy,
+    Occupant,
+    TickContext,
+    follower_along,
+)
 
 STUCK_REMOVAL_S = 90.0
 """A car stopped this long out of sensor range is removed (gridlock relief), s."""
@@ -120,21 +126,11 @@ class TrafficManager:
         if self.graph.junction_of(li) is not None:
             return False
         # Followers up to 40 m back along the lane graph must be able to stop comfortably.
-        half, b = 0.5 * self.cfg.vehicle_length, self.cfg.driver.comfort_decel
-        frontier = [(li, s, 0.0)]
-        for _ in range(3):
-            nxt = []
-            for lane, s_pos, d0 in frontier:
-                back = self.occupancy.last_behind(lane, s_pos, -1)
-                if back is not None:
-                    gap = d0 + s_pos - back.s - back.half_length - half
-                    if gap < back.speed ** 2 / (2.0 * b) + 5.0:
-                        return False
-                    continue
-                if d0 + s_pos < 40.0:
-                    nxt.extend((p, self.graph.info(p).length + 1e-6, d0 + s_pos)
-                               for p in self.graph.info(lane).predecessors)
-            frontier = nxt
+        back = follower_along(self.occupancy, self.graph, li, s, -1)
+        if back is not None:
+            gap = back[0] - back[1].half_length - 0.5 * self.cfg.vehicle_length
+            if gap < back[1].speed ** 2 / (2.0 * self.cfg.driver.comfort_decel) + 5.0:
+                return False
         return True
 
     def _driver(self, rng: np.random.Generator):

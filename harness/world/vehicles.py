@@ -94,6 +94,28 @@ class LaneOccupancy:
         return None
 
 
+def follower_along(occ: LaneOccupancy, graph: LaneGraph, li: LaneIndex, s: float,
+                   exclude: int, max_back: float = 40.0) -> tuple[float, Occupant] | None:
+    """The nearest occupant behind centre ``s`` of lane ``li``, searching back along the
+    lanes leading into it up to ``max_back`` m: (centre distance along the graph, m,
+    occupant), or None."""
+    best: tuple[float, Occupant] | None = None
+    frontier = [(li, s, 0.0)]
+    for _ in range(3):
+        nxt = []
+        for lane, s_pos, d0 in frontier:
+            o = occ.last_behind(lane, s_pos, exclude)
+            if o is not None:
+                d = d0 + s_pos - o.s
+                if best is None or d < best[0]:
+                    best = (d, o)
+            elif d0 + s_pos < max_back:
+                nxt.extend((q, graph.info(q).length + 1e-6, d0 + s_pos)
+                           for q in graph.info(lane).predecessors)
+        frontier = nxt
+    return best
+
+
 @dataclass
 class TickContext:
     """What a vehicle may look at during one tick."""
@@ -187,7 +209,8 @@ class BackgroundVehicle(IDMVehicle):
 
     # ----------------------------------------------------------------- route
     def _extend_route(self) -> None:
-        while len(self.route_lanes) - self.route_pos < 5:
+        while (len(self.route_lanes) - self.route_pos < 5
+               or self.graph.junction_of(self.route_lanes[-1]) is not None):
             succ = self.graph.info(self.route_lanes[-1]).successors
             if not succ:
                 return
@@ -238,9 +261,9 @@ class BackgroundVehicle(IDMVehicle):
         info = self.graph.info(self.lane_index)
         held = ctx.junctions.holder_of(self.id)
         if info.junction_id is not None:
-            ctx.junctions.occupy(self.id, self.lane_index)
+            ctx.junctions.occupy(self.id, self.path_from(self.route_pos))
             self._stopped_sign = None
-        elif held is not None and held != self._next_connector() and self.s - half > 0.5:
+        elif held is not None and self.s - half > 0.5 and held != self._next_path():
             ctx.junctions.release(self.id)
         self._dt = ctx.dt
         self._pending = None
@@ -321,16 +344,27 @@ class BackgroundVehicle(IDMVehicle):
         k = self.route_pos + 1
         return self.route_lanes[k] if k < len(self.route_lanes) else None
 
-    def _next_connector(self) -> LaneIndex | None:
-        for li in self.route_lanes[self.route_pos: self.route_pos + 3]:
-            if self.graph.junction_of(li) is not None:
-                return li
+    def path_from(self, k: int) -> tuple[LaneIndex, ...]:
+        """The consecutive lanes of one junction on the route from index ``k``."""
+        j = self.graph.junction_of(self.route_lanes[k])
+        out = []
+        while k < len(self.route_lanes) and j is not None and \
+                self.graph.junction_of(self.route_lanes[k]) == j:
+            out.append(self.route_lanes[k])
+            k += 1
+        return tuple(out)
+
+    def _next_path(self) -> tuple[LaneIndex, ...] | None:
+        for k in range(self.route_pos, min(self.route_pos + 3, len(self.route_lanes))):
+            if self.graph.junction_of(self.route_lanes[k]) is not None:
+                return self.path_from(k)
         return None
 
     def _junction_entry(self, ctx: TickContext, info: LaneInfo, conn: LaneIndex, k: int,
                         d_line: float) -> None:
         """Rules at the first junction ahead (``d_line``: front bumper to the line, m)."""
         p, v, rule = self.params, self.speed, info.stop
+        path = self.path_from(k + 1)
         if rule is not None and rule.kind is StopKind.LIGHT:
             state = ctx.light_state(rule.control_id)
             last = self._last_line
@@ -340,7 +374,7 @@ class BackgroundVehicle(IDMVehicle):
             self._last_line = (rule.control_id, d_line)
         if not self.obey_rules:
             return
-        held = ctx.junctions.holder_of(self.id) == conn
+        held = ctx.junctions.holder_of(self.id) == path
         must_stop = False
         priority_t = ctx.t
         if rule is not None and rule.kind is StopKind.LIGHT and d_line > -0.5:
@@ -371,26 +405,27 @@ class BackgroundVehicle(IDMVehicle):
                 self._arrive = (conn, ctx.t)
             priority_t = self._arrive[1]
         if d_line <= max(8.0, 4.0 * v):
-            ctx.junctions.request(Request(self.id, conn, (priority_t, self.id),
-                                          self._exit_ok(ctx, conn, k)))
-        self._pending = (conn, d_line)
+            ctx.junctions.request(Request(self.id, path, (priority_t, self.id),
+                                          self._exit_ok(ctx, path, k)))
+        self._pending = (path, d_line)
 
-    def _exit_ok(self, ctx: TickContext, conn: LaneIndex, k: int) -> bool:
-        """Whether the lanes after ``conn`` have room for this car and those ahead of it."""
+    def _exit_ok(self, ctx: TickContext, path: tuple[LaneIndex, ...], k: int) -> bool:
+        """Whether the lanes after ``path`` have room for this car and those ahead of it."""
         p = self.params
         need = self.LENGTH + p.jam_distance
-        for h in ctx.junctions.holders(conn):
+        for h in ctx.junctions.holders(path[0]):
             if h != self.id:
                 need += self.LENGTH + p.jam_distance
         free = 0.0
-        for li in self.route_lanes[k + 2: k + 5]:
+        e = k + 1 + len(path)
+        for li in self.route_lanes[e: e + 3]:
             occ = ctx.occupancy.first_ahead(li, -_INF, self.id)
             if occ is not None:
                 return free + occ.s - occ.half_length >= need
             free += self.graph.info(li).length
             if free >= need:
                 return True
-        return free >= need or k + 2 >= len(self.route_lanes)
+        return free >= need or e >= len(self.route_lanes)
 
     def _consider_lane_change(self, ctx: TickContext, info: LaneInfo) -> None:
         """MOBIL on multi-lane roads, away from junctions (our own neighbour search)."""
@@ -411,13 +446,14 @@ class BackgroundVehicle(IDMVehicle):
                 continue
             s2 = float(self.graph.info(side).lane.local_coordinates(self.position)[0])
             new_lead = occ.first_ahead(side, s2, self.id)
-            new_foll = occ.last_behind(side, s2, self.id)
+            back = follower_along(occ, self.graph, side, s2, self.id)
             gap_l, v_l = self._gap_speed(new_lead, s2, half)
             if gap_l < p.jam_distance + 2.0:
                 continue
             gain = idm_accel(p, v, v0, gap_l, v - v_l) - a_old
-            if new_foll is not None:
-                gap_f = s2 - half - new_foll.s - new_foll.half_length
+            if back is not None:
+                new_foll = back[1]
+                gap_f = back[0] - half - new_foll.half_length
                 fp = new_foll.obj.params if isinstance(new_foll.obj, BackgroundVehicle) else p
                 if gap_f < fp.jam_distance + 1.0:
                     continue

@@ -28,7 +28,7 @@ class _Graph:
 
 
 def _req(vid, conn, t, exit_ok=True):
-    return Request(vid, conn, (t, vid), exit_ok)
+    return Request(vid, (conn,), (t, vid), exit_ok)
 
 
 def test_conflicting_requests_go_first_come_first_served():
@@ -36,7 +36,7 @@ def test_conflicting_requests_go_first_come_first_served():
     jm.request(_req(2, B, 1.0))
     jm.request(_req(1, A, 0.5))
     assert jm.grant() == {1}
-    assert jm.holder_of(1) == A and jm.holder_of(2) is None
+    assert jm.holder_of(1) == (A,) and jm.holder_of(2) is None
     # while 1 holds A, B stays blocked; C conflicts with waiting B (earlier) -> waits too
     jm.request(_req(2, B, 1.0))
     jm.request(_req(3, C, 2.0))
