@@ -10,19 +10,29 @@ SIGINT stops the workers and keeps what finished.
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from harness.runner.episode import EpisodeConfig, EpisodeProgress, EpisodeTask, run_episode
 from harness.runner.pool import PoolConfig, WorkFn, run_tasks
 from metrics.io import LeaderboardFormatError, read_run, write_run
+from metrics.io.atomic import atomic_write_text
 from metrics.records import RouteResult
 from routes.load import Suite
 
 
 class ResumeError(ValueError):
     """``--resume`` on a directory that holds another run (one-line message)."""
+
+
+IDENTITY_FILE = "ib-eval.json"
+"""What a run's records depend on (:func:`run_identity`), written beside results.json;
+``--resume`` refuses a directory whose identity differs."""
 
 
 @dataclass(frozen=True)
@@ -70,6 +80,33 @@ class RunOutcome:
     total: int
     kept: int
     interrupted: bool
+
+
+def run_identity(spec: RunSpec) -> dict[str, Any]:
+    """Everything the records of ``spec`` depend on (not workers or backend, which
+    change nothing): suite, route ids, a hash of the route specs, repetitions, profile,
+    agent, agent config, seed offset and step timeout."""
+    routes = json.dumps([dataclasses.asdict(r) for r in spec.suite.routes], sort_keys=True)
+    e = spec.episode
+    return {"suite": spec.suite.name, "route_ids": list(spec.suite.route_ids()),
+            "routes_sha256": hashlib.sha256(routes.encode()).hexdigest(),
+            "repetitions": spec.repetitions, "profile": spec.profile, "agent": e.agent,
+            "agent_config": e.agent_config, "seed_offset": e.seed_offset,
+            "step_timeout_s": e.step_timeout_s}
+
+
+def _check_identity(spec: RunSpec) -> None:
+    path = spec.out_dir / IDENTITY_FILE
+    ours = run_identity(spec)
+    if path.is_file():
+        try:
+            theirs = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as e:
+            raise ResumeError(f"--resume: {path} is unreadable ({e})") from None
+        diff = sorted(k for k in ours if theirs.get(k) != ours[k])
+        if diff:
+            raise ResumeError(f"--resume: {spec.out_dir} was run with other "
+                              f"{', '.join(diff)}; use the same options or another --out")
 
 
 def plan_tasks(suite: Suite, repetitions: int) -> list[EpisodeTask]:
@@ -150,10 +187,14 @@ def run_suite(spec: RunSpec,
         raise ValueError(f"episode profile {spec.episode.profile!r} != run profile "
                          f"{spec.profile!r}")
     tasks = plan_tasks(spec.suite, spec.repetitions)
+    if spec.resume:
+        _check_identity(spec)
     kept = _resumed(spec, tasks) if spec.resume else {}
     todo = [t for t in tasks if t.key not in kept]
     writer = _Writer(spec, kept)
     writer.flush()  # a valid results.json from the start (progress [kept, total])
+    atomic_write_text(spec.out_dir / IDENTITY_FILE,
+                      json.dumps(run_identity(spec), indent=2) + "\n")
     if on_start is not None:
         on_start(todo, len(kept))
 

@@ -141,3 +141,16 @@ def test_sigkill_mid_suite_then_resume_loses_and_duplicates_nothing(tmp_path):
     kept = {r["route_id"]: r for r in before}
     assert all(r == kept[r["route_id"]] | {"index": r["index"]} for r in after
                if r["route_id"] in kept)
+
+
+def test_resume_refuses_other_options(tmp_path):
+    run_suite(_spec(tmp_path), work_fn=fake_work)
+    other_seed = replace(_spec(tmp_path, resume=True),
+                         episode=EpisodeConfig(agent="fake", profile="lb1", seed_offset=5))
+    with pytest.raises(ResumeError, match="was run with other seed_offset"):
+        run_suite(other_seed, work_fn=fake_work)
+    other_routes = replace(_spec(tmp_path, resume=True), suite=_suite().subset(["r0", "r1"]))
+    with pytest.raises(ResumeError, match="route_ids, routes_sha256"):
+        run_suite(other_routes, work_fn=fake_work)
+    outcome = run_suite(_spec(tmp_path, resume=True), work_fn=fake_work)  # same: fine
+    assert outcome.kept == 8
