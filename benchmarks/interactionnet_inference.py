@@ -3,10 +3,12 @@
 Times the full ``InteractionNet.forward`` (segmentation of the cameras, painting, pillars,
 BEV CNN, both heads, the stop head, detection decoding and joint planning & prediction) on a
 synthetic scene with the real input shapes. ``det_min_score`` is set to 0 so the decoder always
-keeps ``max_others`` vehicles: the worst case for the joint module. Prints the median, the
-minimum (the run least disturbed by other processes) and the p90 over ``--repeats`` forwards
-after a warm-up; ``--breakdown`` adds per-module figures. ``--write-docs`` also records the
-line, with the command, between the markers of ``docs/interactionnet.md``.
+keeps ``max_others`` vehicles: the worst case for the joint module. Prints, over ``--repeats``
+forwards after a warm-up, the median CPU time of the process (on a shared machine, what one
+core spends on a tick, without the waits for a core), and the wall-clock median, minimum and
+p90 with the load average they were taken at. ``--breakdown`` adds per-module wall times;
+``--write-docs`` records the line, with its command, between the markers of
+``docs/interactionnet.md``.
 
     .venv/bin/python benchmarks/interactionnet_inference.py --preset cpu --write-docs
 """
@@ -14,6 +16,7 @@ line, with the command, between the markers of ``docs/interactionnet.md``.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -77,24 +80,28 @@ def main() -> None:
     model = InteractionNet(config).eval()
     batch, _ = synthetic_batch(config, batch_size=1, num_points=args.points)
     times: dict[str, list[float]] = {}
-    total = []
+    total: list[float] = []
+    cpu: list[float] = []  # CPU seconds of this process: what waiting for a core does not add
     with torch.inference_mode():
         for _ in range(args.warmup):
             output, _ = model(batch)
         if args.breakdown:
             _instrument(model, times)
         for _ in range(args.repeats):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             output, _ = model(batch)
             total.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
     n_others = int(output.jpp.others_valid.sum())
     ms = sorted(t * 1000 for t in total)
     p90 = ms[min(len(ms) - 1, int(0.9 * len(ms)))]
     params = sum(p.numel() for p in model.parameters()) / 1e6
+    cpu_ms = statistics.median(cpu) * 1000
+    load = os.getloadavg()[0]
     line = (
         f"points={args.points} others={n_others} params={params:.2f}M: "
-        f"median {statistics.median(ms):.1f} ms/tick, min {ms[0]:.1f}, p90 {p90:.1f} ms "
-        f"({args.repeats} forwards)"
+        f"CPU time median {cpu_ms:.1f} ms/tick; wall median {statistics.median(ms):.1f}, "
+        f"min {ms[0]:.1f}, p90 {p90:.1f} ms ({args.repeats} forwards, load average {load:.1f})"
     )
     print(f"interactionnet preset={args.preset} threads=1 batch=1 {line}")
     if args.write_docs:

@@ -5,7 +5,8 @@
    each trajectory (separating-axis test). A likely collision forces a stop. As in LAV's
    ``plan_collide``, vehicles starting more than 2 m behind the ego are skipped (a rear-end is
    theirs to avoid) and static vehicles get a smaller safety margin.
-2. A confident stop from the traffic-light / stop-sign head forces a stop.
+2. A confident stop from the traffic-light / stop-sign head forces a stop, and so does a
+   detected pedestrian in the planned path (a static box: one frame shows no walking speed).
 3. Otherwise two windowed PIDs: lateral on the angle to a preview point, the waypoint of
    maximum curvature (paper) within a look-ahead window, falling back to LAV's per-command
    aim index when the plan is straight; longitudinal on LAV's desired speed (mean step length
@@ -19,12 +20,14 @@ from __future__ import annotations
 import enum
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from harness.world.control import VehicleControl
 
+from .config import DetClass
+from .heads import Detections
 from .records import InteractionNetOutput
 
 
@@ -80,6 +83,9 @@ class ControllerConfig:
             [ours; LAV's point thresholds are 2.5 m / 1.0 m].
         static_speed: mean speed (m/s) below which a prediction is static [LAV brake_speed].
         behind_skip: others starting more than this far behind the ego are ignored (m) [LAV].
+        check_pedestrians: also stop for detected pedestrians, as static boxes inflated by
+            ``margin_pedestrian`` (m), in the planned path [ours: the paper forecasts vehicles
+            only, and a single frame gives no pedestrian velocity].
     """
 
     turn: PIDGains = LAV_TURN
@@ -100,6 +106,8 @@ class ControllerConfig:
     margin_static: float = 0.2
     static_speed: float = 0.8
     behind_skip: float = 2.0
+    check_pedestrians: bool = True
+    margin_pedestrian: float = 0.5
 
 
 class StopReason(enum.Enum):
@@ -108,6 +116,7 @@ class StopReason(enum.Enum):
     NONE = "none"
     PLAN = "plan"  # the plan's desired speed is below brake_speed
     COLLISION = "collision"
+    PEDESTRIAN = "pedestrian"  # a detected pedestrian in the planned path
     TRAFFIC = "traffic"  # red light or stop sign
 
 
@@ -123,6 +132,7 @@ class ControllerDebug:
         angle: steering error, degrees / 90.
         collision_with: index of the first other vehicle predicted to collide, or -1.
         collision_step: waypoint index of that collision, or -1.
+        pedestrian_step: first waypoint whose ego box meets a detected pedestrian, or -1.
         stop_reason: why it braked.
     """
 
@@ -133,6 +143,7 @@ class ControllerDebug:
     angle: float
     collision_with: int
     collision_step: int
+    pedestrian_step: int
     stop_reason: StopReason
 
 
@@ -201,6 +212,7 @@ class PlanForControl:
         others_pose: (N, 3) their current x, y, yaw.
         others_size: (N, 2) their length, width, m.
         stop_probability: traffic-light / stop-sign stop probability in [0, 1].
+        pedestrians: (M, 5) detected pedestrians x, y, yaw, length, width.
     """
 
     plan: np.ndarray
@@ -208,6 +220,7 @@ class PlanForControl:
     others_pose: np.ndarray
     others_size: np.ndarray
     stop_probability: float
+    pedestrians: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))
 
     @classmethod
     def from_output(cls, output: InteractionNetOutput, index: int = 0) -> PlanForControl:
@@ -225,7 +238,14 @@ class PlanForControl:
             others_pose=jpp.others_pose[index].detach().cpu().numpy()[valid],
             others_size=output.others_size[index].detach().cpu().numpy()[valid],
             stop_probability=stop,
+            pedestrians=_pedestrians(output.detections, index),
         )
+
+
+def _pedestrians(detections: Detections, index: int) -> np.ndarray:
+    """(M, 5) valid pedestrian boxes of sample ``index``."""
+    keep = detections.valid[index] & (detections.classes[index] == DetClass.PEDESTRIAN)
+    return detections.boxes[index][keep].detach().cpu().numpy()
 
 
 class CollisionAwareController:
@@ -262,6 +282,25 @@ class CollisionAwareController:
         first = int(steps.argmin())
         return first, int(steps[first])
 
+    def check_pedestrians(self, inp: PlanForControl) -> int:
+        """First waypoint index whose ego box overlaps a (static) detected pedestrian, or -1."""
+        if len(inp.pedestrians) == 0:
+            return -1
+        cfg = self.config
+        path = np.concatenate([np.zeros((1, 2)), inp.plan], axis=0)[None]  # (1, T+1, 2)
+        ego_yaw = _headings(path, np.zeros(1), cfg.min_step)  # (1, T)
+        ped = inp.pedestrians[:, None, :]  # (M, 1, 5)
+        hit = boxes_overlap(
+            inp.plan[None],
+            ego_yaw,
+            np.asarray(cfg.ego_size, dtype=float),
+            ped[..., :2],
+            ped[..., 2],
+            ped[..., 3:5] + 2 * cfg.margin_pedestrian,
+        )  # (M, T)
+        steps = np.flatnonzero(hit.any(axis=0))
+        return int(steps[0]) if len(steps) else -1
+
     def preview_point(self, plan: np.ndarray, command: int) -> tuple[int, float]:
         """(waypoint index, curvature) of the preview point: max curvature, else LAV's."""
         cfg = self.config
@@ -289,11 +328,14 @@ class CollisionAwareController:
         angle = math.degrees(math.atan2(float(aim[1]), float(aim[0]))) / 90.0
         steer = float(np.clip(self.turn.step(angle), -1.0, 1.0))
         other, hit_step = self.check_collision(inp)
+        ped_step = self.check_pedestrians(inp) if cfg.check_pedestrians else -1
         reason = StopReason.NONE
         if inp.stop_probability >= cfg.stop_threshold:
             reason = StopReason.TRAFFIC
         elif other >= 0:
             reason = StopReason.COLLISION
+        elif ped_step >= 0:
+            reason = StopReason.PEDESTRIAN
         elif desired < cfg.brake_speed:
             reason = StopReason.PLAN
         delta = float(np.clip(desired - speed, 0.0, cfg.clip_delta))
@@ -311,6 +353,7 @@ class CollisionAwareController:
             angle=angle,
             collision_with=other,
             collision_step=hit_step,
+            pedestrian_step=ped_step,
             stop_reason=reason,
         )
         return control, debug

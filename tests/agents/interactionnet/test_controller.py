@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -156,3 +157,17 @@ def test_drives_from_a_model_output():
         out, _ = model(batch, run_jpp=False)
     with pytest.raises(ValueError):
         PlanForControl.from_output(out)
+
+
+def test_a_pedestrian_in_the_path_stops_and_one_on_the_kerb_does_not():
+    ctrl = CollisionAwareController()
+    ahead = dataclasses.replace(_plan(), pedestrians=np.array([[12.0, 0.5, 1.5, 0.8, 0.8]]))
+    control, debug = ctrl.step(ahead, 3.0, 3)
+    assert debug.stop_reason is StopReason.PEDESTRIAN and control.brake == 1.0
+    # Step 4: ego centre at 10 m, its front (12.45 m) meets the inflated pedestrian (11.1 m).
+    assert debug.pedestrian_step == 4
+    kerb = dataclasses.replace(_plan(), pedestrians=np.array([[12.0, 4.0, 1.5, 0.8, 0.8]]))
+    _, debug = CollisionAwareController().step(kerb, 3.0, 3)
+    assert debug.stop_reason is StopReason.NONE and debug.pedestrian_step == -1
+    off = CollisionAwareController(ControllerConfig(check_pedestrians=False))
+    assert off.step(ahead, 3.0, 3)[1].stop_reason is StopReason.NONE
