@@ -7,6 +7,8 @@ import numpy as np
 
 from harness.world.control import VehicleControl
 from harness.world.junctions import JunctionManager, Request
+from harness.world.layout import JunctionControl
+from harness.world.world import _static_for
 
 _spec = importlib.util.spec_from_file_location(
     "scene_helpers", pathlib.Path(__file__).with_name("scene_helpers.py"))
@@ -120,3 +122,52 @@ def test_all_way_stop_first_come_first_served_after_full_stops():
     assert all(min_speed_before[vid] < 0.1 for vid in ids)  # every car stopped fully
     stops = [world.vehicle(vid)._stop_done_t for vid in ids]
     assert stops == sorted(stops)
+
+
+def test_a_path_reservation_shrinks_behind_the_car():
+    jm = JunctionManager(_Graph())
+    jm.request(Request(1, (B, D), (0.0, 1), True))
+    assert jm.grant() == {1}
+    jm.request(_req(2, A, 1.0))
+    assert jm.grant() == set()  # A conflicts with B, still ahead of car 1
+    jm.occupy(1, (D,))  # car 1 drove past B
+    jm.request(_req(2, A, 1.0))
+    assert jm.grant() == {2} and jm.holders(B) == ()
+
+
+def _crossing_moves():
+    """(world, (lane, connector), (lane, connector)): two conflicting movements from
+    different approaches of an unsignalised (non-roundabout) junction."""
+    for town in scene.TOWN_NAMES:
+        m = scene.get_town(town)
+        g = _static_for(m)[0]
+        for j in m.junctions:
+            if j.control is not JunctionControl.UNCONTROLLED:
+                continue
+            arms = [li for li in scene._arms(m, j.id)
+                    if m.lane(li).length >= 60.0 and m.control_for_lane(li) is None]
+            moves = [(li, c) for li in arms for c in g.info(li).successors]
+            pair = next(((p, q) for p in moves for q in moves
+                         if p[0][:2] != q[0][:2] and q[1] in g.conflicts(p[1])), None)
+            if pair is not None:
+                return scene.empty_world(town, j.center), pair[0], pair[1]
+    raise LookupError("no unsignalised crossing")
+
+
+def test_unsignalised_junction_cars_yield_and_never_meet():
+    world, a, b = _crossing_moves()
+    g = world.graph
+    cars = [world.vehicle(world.spawn_scripted_vehicle(
+        li, g.info(li).entry_s - 30.0 - 2.5 * k, 7.0, route=list(path)))
+        for k, (li, path) in enumerate(((a[0], a), (b[0], b)))]
+    entered, min_d = {}, 1e9
+    for _ in range(int(40 / world.config.dt)):
+        world.step(BRAKE)
+        for v in cars:
+            if v.id not in entered and g.junction_of(v.lane_index) is not None:
+                entered[v.id] = world.t
+        min_d = min(min_d, float(np.hypot(*(cars[0].position - cars[1].position))))
+    assert len(entered) == 2 and world.traffic.crashes == []
+    first, second = sorted(cars, key=lambda v: entered[v.id])
+    assert first is cars[0]  # it arrived first
+    assert entered[second.id] - entered[first.id] > 1.0 and min_d > 3.0
