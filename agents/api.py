@@ -164,6 +164,10 @@ class AutonomousAgent(abc.ABC):
         wallclock_t0: for agents that track their own wall time; the runner leaves it.
     """
 
+    bev_config: Any = None
+    """PRIVILEGED track: a ``harness.sensors.privileged.BEVConfig`` to receive the BEV
+    map in ``input_data["privileged"][1].bev`` every tick (None: no BEV, cheaper)."""
+
     PLAN_SAMPLE_M: float = 50.0
     """Maximum spacing of the downsampled plan, m: 50 in leaderboard 1.0 (which this
     benchmark follows); 200 in leaderboard 2.0."""

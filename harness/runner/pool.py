@@ -140,6 +140,22 @@ class _Worker:
         self.conn.close()
 
 
+PRELOAD = ("harness.world.world", "harness.world.scenarios", "harness.criteria",
+           "harness.sensors.rig", "harness.sensors.privileged", "agents.registry")
+"""Modules imported in the parent before workers fork, so that every worker inherits
+them instead of importing them again (highway-env alone takes seconds)."""
+
+
+def _preload() -> None:
+    import importlib
+
+    for name in PRELOAD:
+        try:
+            importlib.import_module(name)
+        except Exception:  # a worker reports the real error in its record
+            pass
+
+
 class _ProcessPool:
     def __init__(self, pool: PoolConfig, config: EpisodeConfig, work_fn: WorkFn,
                  on_result: ResultFn, on_progress: ProgressFn | None):
@@ -155,6 +171,8 @@ class _ProcessPool:
     def run(self, tasks: Iterable[EpisodeTask]) -> None:
         self.pending.extend(tasks)
         n = min(self.pool.workers, len(self.pending))
+        if self.pool.start_method == "fork" and self.work_fn is run_episode:
+            _preload()
         try:
             self.workers = [_Worker(self.ctx, self.work_fn, self.config) for _ in range(n)]
             while self.pending or any(w.task for w in self.workers):
