@@ -48,16 +48,15 @@ def _instrument(model: InteractionNet, times: dict[str, list[float]]) -> None:
         module.forward = timed
 
 
-def write_docs(preset: str, line: str, command: str) -> None:
-    """Replace this preset's line between the markers of docs/interactionnet.md."""
+def write_docs(tag: str, line: str, command: str) -> None:
+    """Replace the line starting with ``tag`` between the markers of docs/interactionnet.md."""
     text = DOCS.read_text()
     if BEGIN not in text or END not in text:
         raise SystemExit(f"{DOCS}: markers {BEGIN} / {END} missing; add them and re-run")
     head, rest = text.split(BEGIN, 1)
     body, tail = rest.split(END, 1)
-    tag = f"- `{preset}`:"
     lines = [ln for ln in body.strip().splitlines() if ln and not ln.startswith(tag)]
-    lines.append(f"{tag} {line} (`{command}`)")
+    lines.append(f"{tag} {line.split(': ', 1)[1]} (`{command}`)")
     DOCS.write_text(head + BEGIN + "\n" + "\n".join(sorted(lines)) + "\n" + END + tail)
 
 
@@ -99,14 +98,15 @@ def main() -> None:
     cpu_ms = statistics.median(cpu) * 1000
     load = os.getloadavg()[0]
     line = (
-        f"points={args.points} others={n_others} params={params:.2f}M: "
+        f"points={args.points} others={n_others}: params {params:.2f} M, "
         f"CPU time median {cpu_ms:.1f} ms/tick; wall median {statistics.median(ms):.1f}, "
         f"min {ms[0]:.1f}, p90 {p90:.1f} ms ({args.repeats} forwards, load average {load:.1f})"
     )
     print(f"interactionnet preset={args.preset} threads=1 batch=1 {line}")
     if args.write_docs:
         argv = [a for a in sys.argv[1:] if a not in ("--write-docs", "--breakdown")]
-        write_docs(args.preset, line, " ".join([".venv/bin/python", sys.argv[0], *argv]))
+        tag = f"- `{args.preset}`, {args.points} points:"
+        write_docs(tag, line, " ".join([".venv/bin/python", sys.argv[0], *argv]))
     for name, values in times.items():
         med, low = statistics.median(values) * 1000, min(values) * 1000
         print(f"  {name:13s} median {med:6.2f} ms, min {low:6.2f}")
