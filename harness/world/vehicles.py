@@ -211,9 +211,14 @@ class BackgroundVehicle(IDMVehicle):
     def _extend_route(self) -> None:
         while (len(self.route_lanes) - self.route_pos < 5
                or self.graph.junction_of(self.route_lanes[-1]) is not None):
-            succ = self.graph.info(self.route_lanes[-1]).successors
+            last = self.route_lanes[-1]
+            succ = self.graph.info(last).successors
             if not succ:
                 return
+            j = self.graph.junction_of(last)
+            if j is not None:  # never loop inside a junction (a roundabout ring)
+                seen = {n for li in self.route_lanes[-16:] for n in li[:2]}
+                succ = tuple(c for c in succ if c[1] not in seen) or succ
             self.route_lanes.append(succ[int(self.rng.integers(len(succ)))])
         if self.route_pos > 8:
             del self.route_lanes[: self.route_pos - 1]

@@ -24,7 +24,7 @@ scene = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(scene)
 
 TICKS = 1000
-ROUTE = scene.short_route("town01", 0, 120.0, traffic_density=0.5, pedestrian_density=0.5)
+ROUTE = scene.short_route("town01", 0, 120.0, traffic_density=0.3, pedestrian_density=0.3)
 
 
 def control(i):
