@@ -26,13 +26,8 @@ from highway_env.road.road import Road
 from harness.world.collisions import Box, boxes_overlap, close_pairs
 from harness.world.config import WorldConfig
 from harness.world.junctions import JunctionManager, LaneGraph
-from harness.world.vehicles import (
-    BackgroundVehicle,
-    LaneOccupancy,
-    Occupant,
-    TickContext,
-    follower_along,
-)
+from harness.world.occupancy import LaneOccupancy, Occupant, TickContext, follower_along
+from harness.world.vehicles import BackgroundVehicle
 
 STUCK_REMOVAL_S = 90.0
 """A car stopped this long out of sensor range is removed (gridlock relief), s."""

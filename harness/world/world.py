@@ -30,13 +30,14 @@ from harness.world.control import VehicleControl, validate_control
 from harness.world.ego import EgoVehicle
 from harness.world.junctions import LaneGraph
 from harness.world.layout import DenseRoute, LaneIndex
+from harness.world.occupancy import Occupant
 from harness.world.pedestrians import PedestrianManager, WalkState
 from harness.world.signals import SignalController
 from harness.world.spatial import PointGrid
 from harness.world.state import ActorClass, ActorTable, Collision, WorldState
 from harness.world.towns import get_town
 from harness.world.traffic import TrafficManager
-from harness.world.vehicles import BackgroundVehicle, Occupant
+from harness.world.vehicles import BackgroundVehicle
 from metrics.records import ActorKind
 from routes.spec import RouteSpec
 

@@ -11,6 +11,7 @@ from highway_env.vehicle.behavior import IDMVehicle
 from harness.world.config import DriverParams
 from harness.world.control import VehicleControl
 from harness.world.layout import LightState
+from harness.world.occupancy import TickContext
 from harness.world.vehicles import idm_accel
 
 _spec = importlib.util.spec_from_file_location(
@@ -81,8 +82,6 @@ def test_gap_is_measured_along_the_lane_graph():
                                                           route=[li, nxt]))
     leader = world.vehicle(world.spawn_scripted_vehicle(nxt, 5.0, 0.0, target_speed=0.0))
     world.traffic.rebuild_occupancy([])
-    from harness.world.vehicles import TickContext
-
     ctx = TickContext(0.0, 0.05, world.graph, world.traffic.occupancy, world.traffic.junctions,
                       lambda lid: LightState.GREEN, frozenset(), world.map)
     follower.plan(ctx)
