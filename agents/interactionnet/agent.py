@@ -14,6 +14,7 @@ with), nothing privileged. Each tick:
 3. every tick, the kept plan and predictions are moved into the current ego frame and the
    collision-aware controller (:mod:`.controller`) gives the control.
 
+The plan is published every tick in ``self.plan`` (world frame, for ``--record``).
 Predictions of other vehicles are published in ``self.predictions`` on model ticks, in
 the world frame with absolute times. A sensor agent does not know the simulator's actor
 ids, so each predicted vehicle gets a negative key ``-(k + 1)`` (k: its rank among this
@@ -205,6 +206,7 @@ class InteractionNetAgent(AutonomousAgent):
             self._run_model(input_data, pose, command, to_ego(target_w, pose[:2], pose[2]),
                             speed, timestamp)
         self.ticks += 1
+        self.plan = self._kept["plan"]  # world (T, 2), for the runner's --record video
         control, self.last_debug = self.controller.step(self._plan_now(pose), speed, command)
         return control
 

@@ -281,12 +281,13 @@ def collate_fn(dataset: InteractionNetDataset) -> Collate:
 
 def route_split(routes: list[str], val_fraction: float) -> tuple[list[str], list[str]]:
     """Split route ids into (train, val): every ``round(1 / val_fraction)``-th route (in
-    sorted order) goes to val; no val when ``val_fraction`` is 0 or there is one route."""
+    sorted order) goes to val; no val when ``val_fraction`` is 0 or there are fewer routes
+    than that (a val set of one short route out of a few would take a large share)."""
     ids = sorted(set(routes))
-    if val_fraction <= 0 or len(ids) < 2:
+    if val_fraction <= 0:
         return ids, []
     every = max(2, round(1 / val_fraction))
-    val = ids[every - 1::every] or ids[-1:]
+    val = ids[every - 1::every]
     return [r for r in ids if r not in val], val
 
 

@@ -33,8 +33,9 @@ def test_items_round_trip_a_collected_sample(tmp_path, tiny):
     np.testing.assert_allclose(it.target_point.numpy(), f.target_point, rtol=1e-6)
     (x0, x1), (y0, y1) = tiny.x_range, tiny.y_range
     assert ((it.points[:, 0] >= x0) & (it.points[:, 0] < x1)).all()
-    inside = ((f.lidar[:, 0] >= x0) & (f.lidar[:, 0] < x1) & (f.lidar[:, 1] >= y0)
-              & (f.lidar[:, 1] < y1))
+    inside = (
+        (f.lidar[:, 0] >= x0) & (f.lidar[:, 0] < x1) & (f.lidar[:, 1] >= y0) & (f.lidar[:, 1] < y1)
+    )
     assert it.points.shape == (inside.sum(), 4)
     # Ego future: the first 8 of the 20 recorded 4 Hz steps.
     np.testing.assert_allclose(it.ego_future.numpy(), f.ego_future[:8])
@@ -64,7 +65,7 @@ def test_semantic_ids_become_erfnet_classes(tmp_path, tiny):
     it = InteractionNetDataset(tmp_path, tiny)._item(f)
     w = tiny.image_hw[1]
     assert (it.image_seg[:, :, : w // 2 - 1] == int(SegClass.ROAD)).all()
-    assert (it.image_seg[:, :, w // 2 + 1:] == 255).all()  # sky is ignored
+    assert (it.image_seg[:, :, w // 2 + 1 :] == 255).all()  # sky is ignored
 
 
 def test_bev_resample_puts_a_stored_cell_at_its_head_cell(tiny):
@@ -92,3 +93,4 @@ def test_route_split_holds_out_whole_routes():
     train, val = route_split([str(i) for i in range(10)], 0.2)
     assert val == ["4", "9"] and not set(train) & set(val) and len(train) == 8
     assert route_split(["a"], 0.5) == (["a"], [])
+    assert route_split(["a", "b", "c"], 0.1) == (["a", "b", "c"], [])  # fewer than 10 routes

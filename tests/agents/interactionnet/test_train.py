@@ -27,8 +27,9 @@ def data(tmp_path):
 
 
 def _settings(stages=ORDER, epochs=(1, 1, 1)):
-    return TrainSettings(stages=stages, epochs=epochs, batch_size=2, val_fraction=0.5,
-                         max_batches=1, threads=1)
+    return TrainSettings(
+        stages=stages, epochs=epochs, batch_size=2, val_fraction=0.5, max_batches=1, threads=1
+    )
 
 
 def test_jpp_stage_freezes_perception(tiny):
@@ -74,9 +75,27 @@ def test_resume_continues_the_epoch_count(tiny, data, tmp_path):
 def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsys):
     out = tmp_path / "cli"
     with pytest.raises(SystemExit) as e:
-        main(["--stage", "perception", "--data", str(data), "--preset", "cpu", "--epochs", "1",
-              "--max-batches", "1", "--batch-size", "1", "--out", str(out), "--quiet",
-              "--threads", "1"])
+        main(
+            [
+                "--stage",
+                "perception",
+                "--data",
+                str(data),
+                "--preset",
+                "cpu",
+                "--epochs",
+                "1",
+                "--max-batches",
+                "1",
+                "--batch-size",
+                "1",
+                "--out",
+                str(out),
+                "--quiet",
+                "--threads",
+                "1",
+            ]
+        )
     assert e.value.code == 0 and (out / "model.pt").is_file()
     (out / "last.pt").write_bytes(b"garbage")
     with pytest.raises(SystemExit) as e:
@@ -85,11 +104,14 @@ def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsy
     assert e.value.code == 2 and len(err) == 1 and "corrupt" in err[0]
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["--stage", "jpp"], "perception.pt does not exist"),
-    (["--stage", "all", "--epochs", "1,2"], "need 3 positive"),
-    (["--stage", "perception", "--resume"], "last.pt does not exist"),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["--stage", "jpp"], "perception.pt does not exist"),
+        (["--stage", "all", "--epochs", "1,2"], "need 3 positive"),
+        (["--stage", "perception", "--resume"], "last.pt does not exist"),
+    ],
+)
 def test_cli_bad_input_is_one_line_exit_2(data, tmp_path, capsys, argv, words):
     with pytest.raises(SystemExit) as e:
         main([*argv, "--data", str(data), "--out", str(tmp_path / "x")])
