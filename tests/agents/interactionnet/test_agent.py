@@ -12,7 +12,7 @@ from agents.api import Track, validate_predictions
 from agents.interactionnet import checkpoint as ckpt
 from agents.interactionnet.agent import InteractionNetAgent, _to_ego, _to_world
 from agents.interactionnet.model import InteractionNet
-from agents.interactionnet.navigation import RouteNavigator, compass_to_yaw, to_ego
+from agents.interactionnet.navigation import compass_to_yaw, to_ego
 from harness.world.control import validate_control
 
 
@@ -56,16 +56,6 @@ def test_frames_round_trip():
     np.testing.assert_allclose(_to_ego(_to_world(xy, pose), pose), xy, atol=1e-12)
     np.testing.assert_allclose(to_ego(_to_world(xy, pose)[0], pose[:2], pose[2]), xy[0])
     assert compass_to_yaw(0.0) == pytest.approx(np.pi / 2)  # facing north = world +y
-
-
-def test_navigator_pops_reached_points_and_returns_the_next():
-    pts = np.array([[0.0, 0], [50, 0], [100, 0], [100, 50]])
-    nav = RouteNavigator(pts, np.array([4, 4, 1, 4]))
-    assert nav.step(np.array([0.0, 0]))[0].tolist() == [50, 0]
-    target, cmd = nav.step(np.array([40.0, 0]))  # 10 m from point 1: reached
-    assert target.tolist() == [100, 0] and cmd == 1
-    assert nav.step(np.array([10.0, 0]))[0].tolist() == [100, 0]  # never goes back
-    assert nav.step(np.array([100.0, 45]))[0].tolist() == [100, 50]  # stays on the last
 
 
 def test_a_few_ticks_in_the_world(tiny, tmp_path):

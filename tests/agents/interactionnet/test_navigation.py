@@ -1,0 +1,37 @@
+"""The route planner: the sparse GNSS target and command (LAV RoutePlanner rules)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from agents.interactionnet.config import Behavior
+from agents.interactionnet.navigation import RouteNavigator, behavior, compass_to_yaw, to_ego
+
+
+def test_navigator_pops_reached_points_and_returns_the_next():
+    pts = np.array([[0.0, 0], [50, 0], [100, 0], [100, 50]])
+    nav = RouteNavigator(pts, np.array([4, 4, 1, 4]))
+    assert nav.step(np.array([0.0, 0]))[0].tolist() == [50, 0]
+    target, cmd = nav.step(np.array([40.0, 0]))  # 10 m from point 1: reached
+    assert target.tolist() == [100, 0] and cmd == 1
+    assert nav.step(np.array([10.0, 0]))[0].tolist() == [100, 0]  # never goes back
+    assert nav.step(np.array([100.0, 45]))[0].tolist() == [100, 50]  # stays on the last
+
+
+def test_single_point_route_returns_it():
+    nav = RouteNavigator(np.array([[3.0, 4.0]]), np.array([2]))
+    target, cmd = nav.step(np.zeros(2))
+    assert target.tolist() == [3.0, 4.0] and cmd == 2
+
+
+def test_frames_and_commands():
+    # Ego at the origin facing world +y: a target 10 m north is ahead, one 10 m east right.
+    np.testing.assert_allclose(to_ego(np.array([0.0, 10.0]), np.zeros(2), math.pi / 2),
+                               [10.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(to_ego(np.array([10.0, 0.0]), np.zeros(2), math.pi / 2),
+                               [0.0, 10.0], atol=1e-12)
+    assert math.isclose(compass_to_yaw(math.pi / 2), 0.0, abs_tol=1e-12)  # east = +x
+    assert behavior(1) is Behavior.LEFT and behavior(4) is Behavior.FOLLOW
+    assert behavior(-1) is Behavior.FOLLOW
