@@ -223,7 +223,7 @@ class World:
         return 1.0 if n < 2 else self.route_index / (n - 1)
 
     def _ego_connectors(self) -> list[LaneIndex]:
-        """Connectors the ego is on, or will reach within about 3 s on its route."""
+        """Connectors the ego is on, or will reach within 3 s on its route (moving)."""
         out: list[LaneIndex] = []
         ex, ey = self.ego.x, self.ego.y
         j = self.map.in_junction((ex, ey))
@@ -234,10 +234,10 @@ class World:
                 s, lat = info.lane.local_coordinates(pos)
                 if -2.0 <= s <= info.length + 2.0 and abs(lat) < 2.5:
                     out.append(c)
-        horizon = int(max(10.0, 3.0 * self.ego.speed))
+        horizon = int(3.0 * self.ego.speed)
         near = self.route.points[self.route_index]
-        if math.hypot(near[0] - ex, near[1] - ey) > 5.0:
-            return sorted(set(out))  # off its route: no claim ahead
+        if self.ego.speed < 1.0 or math.hypot(near[0] - ex, near[1] - ey) > 5.0:
+            return sorted(set(out))  # waiting, or off its route: no claim ahead
         for li in self.route.lane_indices[self.route_index: self.route_index + horizon]:
             if self.graph.junction_of(li) is not None:
                 out.append(tuple(li))
