@@ -287,9 +287,11 @@ class BackgroundVehicle(IDMVehicle):
         priority_t = ctx.t
         if rule is not None and rule.kind is StopKind.LIGHT and d_line > -0.5:
             state = ctx.light_state(rule.control_id)
-            comfortable = d_line > 0 and v * v / (2.0 * d_line) <= p.yellow_max_decel
-            if state is LightState.RED or (state is LightState.YELLOW and comfortable):
-                must_stop = True
+            need = v * v / (2.0 * d_line) if d_line > 0 else (0.0 if v < 0.5 else _INF)
+            if state is LightState.RED:
+                must_stop = need <= p.max_decel  # else it is past stopping: clear the box
+            elif state is LightState.YELLOW:
+                must_stop = need <= p.yellow_max_decel
         elif rule is not None and rule.kind is StopKind.STOP_SIGN:
             if self._stopped_sign != rule.control_id:
                 must_stop = True
