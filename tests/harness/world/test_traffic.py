@@ -10,6 +10,7 @@ import numpy as np
 
 from harness.world.config import DEFAULT
 from harness.world.control import VehicleControl
+from harness.world.layout import LightState
 from harness.world.world import World
 
 _spec = importlib.util.spec_from_file_location(
@@ -88,3 +89,33 @@ def test_crashed_cars_are_removed_out_of_sight():
     for _ in range(int((world.config.crash_removal_s + 1.5) / world.config.dt)):
         world.step(BRAKE)
     assert far.id not in {v.id for v in world.traffic.vehicles}
+
+
+def test_crash_with_a_red_light_runner_is_classified():
+    town, jid = scene.find_junction("signal", n_arms=4)
+    center = next(j.center for j in scene.get_town(town).junctions if j.id == jid)
+    world = scene.empty_world(town, center)
+    g = world.graph
+    lanes = scene.approach_lanes(world, jid)
+    runner_lane = lanes[0]
+    conn = scene.straight_connector(world, runner_lane)
+    cross = next(c for c in (scene.straight_connector(world, li) for li in lanes[1:])
+                 if c in g.conflicts(conn))  # a straight crossing the runner's path
+    lane_a = g.info(conn).lane
+    a = np.array([lane_a.position(s, 0.0) for s in np.arange(0, g.info(conn).length, 0.5)])
+    lane_b = g.info(cross).lane
+    sb = np.arange(0, g.info(cross).length, 0.5)
+    b = np.array([lane_b.position(s, 0.0) for s in sb])
+    k = int(np.argmin(np.linalg.norm(a[:, None] - b[None], axis=2).min(axis=0)))
+    world.spawn_scripted_vehicle(cross, float(sb[k]), 0.0, target_speed=0.0)
+    world.signals.force_light(g.info(runner_lane).stop.control_id, LightState.RED)
+    rid = world.spawn_scripted_vehicle(runner_lane, g.info(runner_lane).entry_s - 40.0, 8.0,
+                                       obey_rules=False, route=[runner_lane, conn])
+    for _ in range(int(15 / world.config.dt)):
+        world.step(BRAKE)
+        if world.traffic.crashes:
+            break
+    (crash,) = world.traffic.crashes
+    assert rid in (crash.a_id, crash.b_id) and crash.red_light_runner
+    assert crash.junction_id == jid and not crash.other_is_pedestrian
+
