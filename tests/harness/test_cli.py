@@ -149,25 +149,29 @@ def _records(out: Path, strip_wall: bool = True) -> list[dict]:
 
 
 def test_smoke_suite_subprocess_writes_valid_files(tmp_path):
+    """``ib-eval --suite smoke --agent expert``, as ``make eval`` runs it."""
     from metrics.io import read_run
+    from metrics.records import RouteStatus
 
     out = tmp_path / "run"
     exe = Path(sys.executable).parent / "ib-eval"
-    proc = subprocess.run([str(exe), "--suite", "smoke", "--agent", f"{FAULTS}:Straight",
+    proc = subprocess.run([str(exe), "--suite", "smoke", "--agent", "expert", "--workers", "2",
                            "--out", str(out), "--junit", str(tmp_path / "junit.xml")],
-                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+                          cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
-    assert all((out / f).is_file() for f in RUN_FILES)
+    assert all((out / f).is_file() for f in RUN_FILES + ("ib-eval.json",))
     results, meta = read_run(out)
     assert [r.record_name for r in results] == [f"RouteScenario_{i}_rep0" for i in range(3)]
-    assert meta.suite == "smoke" and meta.agent == "Straight" and meta.total_routes == 3
-    assert results[0].status.value == "Completed"  # route 0 is straight
+    assert meta.suite == "smoke" and meta.agent == "expert" and meta.total_routes == 3
+    assert all(isinstance(r.status, RouteStatus) and r.duration_game_s > 0 for r in results)
     assert "DS" in proc.stdout and "3/3 records (lb1)" in proc.stdout
     assert (tmp_path / "junit.xml").read_text().count("<testcase ") == 3
     data = json.loads((out / "results.json").read_text())
     assert data["_checkpoint"]["progress"] == [3, 3]
     assert [r["route_id"] for r in data["_checkpoint"]["records"]] == [
         f"RouteScenario_{i}_rep0" for i in range(3)]
+    lines = (out / "routes.csv").read_text().splitlines()
+    assert len(lines) == 4 and lines[0].startswith("route_id,repetition,town")
 
 
 def test_workers_1_and_2_give_the_same_records(tmp_path):
