@@ -174,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     steps = []
     for n in counts:
         ours, have = world_step_ms(n, warmup, ticks)
-        hw = highway_step_ms(n, warmup, ticks)
+        hw = highway_step_ms(n, min(warmup, 20), max(20, min(ticks, 6000 // n)))  # O(N^2)
         steps.append((n, have, ours, hw))
         print(f"{n:4d} vehicles ({have} present): world {ours:7.2f} ms   highway-v0 "
               f"{hw:7.2f} ms   ratio {ours / hw:5.2f}", flush=True)
