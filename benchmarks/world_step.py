@@ -7,8 +7,8 @@
    every spawn point of the active area) in three towns, classified (car-car or
    car-pedestrian, in a junction or on a lane, red-light runner involved or not).
 
-The ego stays parked at the curb spot nearest the town centre, braking, so it never
-blocks traffic. Prints a table and rewrites its own section of ``docs/performance.md``
+The ego stays parked at the free curb spot nearest the town centre, braking, so it
+never blocks traffic. Prints a table and rewrites its own section of ``docs/performance.md``
 (between ``<!-- world_step:begin -->`` and ``<!-- world_step:end -->``).
 
     python benchmarks/world_step.py            # full run
@@ -45,7 +45,7 @@ BRAKE = VehicleControl(brake=1.0)
 
 
 def _parked_world(town: str, config, density: float, seed: int) -> World:
-    """A world of ``town`` whose ego is parked at the curb spot nearest the centre."""
+    """A world of ``town`` whose ego is parked at the free curb spot nearest the centre."""
     m = get_town(town)
     sp = np.asarray(m.spawn_points)
     x0, y0, x1, y1 = m.layers.bounds
@@ -59,7 +59,11 @@ def _parked_world(town: str, config, density: float, seed: int) -> World:
     world = World(config)
     world.reset(route, seed)
     pk = np.asarray(m.parking_spots)
-    j = int(np.argmin(np.hypot(pk[:, 0] - c[0], pk[:, 1] - c[1])))
+    cars = world.traffic.parked
+    taken = np.array([np.min(np.hypot(cars.x - x, cars.y - y)) < 1.0 if len(cars.x) else False
+                      for x, y, _ in pk])
+    d = np.hypot(pk[:, 0] - c[0], pk[:, 1] - c[1]) + np.where(taken, 1e9, 0.0)
+    j = int(np.argmin(d))  # the nearest free curb spot
     world.ego.x, world.ego.y, world.ego.yaw = (float(v) for v in pk[j])
     world.traffic.remove({v.id for v in world.traffic.vehicles})
     world.traffic.top_up(world.ego.position, density, 0.0)
