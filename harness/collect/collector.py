@@ -41,10 +41,13 @@ VEHICLE_CLASSES = (int(ActorClass.VEHICLE), int(ActorClass.PARKED), int(ActorCla
 BOX_CLASSES = VEHICLE_CLASSES + (int(ActorClass.PEDESTRIAN),)
 """Actor classes recorded as boxes."""
 STOP_REASONS = ("light", "stop_sign")
-"""``agents.planning.Reason`` values that make a frame's stop label 1."""
+"""``agents.planning.Reason`` values (the expert's binding constraint) that make a frame's
+stop label 1."""
 HAZARD_STOP_M = 15.0
-"""Stop label for an agent without a ``last_plan``: a red / yellow light or a stop sign
-whose stop line is nearer than this, m (the expert's own label is preferred)."""
+"""A red light whose stop line is between 0 and this far ahead also makes the label 1, m:
+queued behind other cars the expert's binding reason is the car ahead, but the light is
+what the stop head must see (at 8 m/s a full brake needs about 4 m, the expert's
+comfortable stop 8 m)."""
 
 
 def recorded_sensors() -> list[dict[str, Any]]:
@@ -198,9 +201,10 @@ class _Recorder:
 
     @staticmethod
     def _hazard_stop(hz) -> bool:
-        if hz is None or hz.distance > HAZARD_STOP_M:
+        """A red light at most :data:`HAZARD_STOP_M` ahead (``LightState.RED`` = 0)."""
+        if hz is None or hz.state is None or not 0.0 <= hz.distance <= HAZARD_STOP_M:
             return False
-        return hz.state is None or int(hz.state) in (0, 1)  # stop sign, RED, YELLOW
+        return int(hz.state) == 0
 
     def _snapshot(self) -> Snapshot:
         a, e = self.state.actors, self.state.ego
@@ -224,7 +228,7 @@ class _Recorder:
             return sample
         from dataclasses import replace
 
-        return replace(sample, stop=reason in STOP_REASONS)
+        return replace(sample, stop=sample.stop or reason in STOP_REASONS)
 
     # ------------------------------------------------------------------ driver
     def run(self) -> tuple[RouteStatus, bool]:

@@ -38,7 +38,9 @@ class FrameSample:
         agent_id: (A,) int64 nearby vehicles with a future. agent_pose: (A, 3) x, y, yaw now.
         agent_future: (A, T, 2) float32 their positions at the next T samples (ego frame now).
         agent_future_valid: (A, T) bool, False where the vehicle was gone or the route over.
-        stop: the expert is stopping for a red light or a stop sign (stop-head label).
+        stop: stop-head label: the expert's binding constraint is a light or a stop sign, or
+            a red light's stop line is 0 to 15 m ahead (:data:`~harness.collect.collector.
+            HAZARD_STOP_M`).
         hazard_kind: 0 none, 1 traffic light, 2 stop sign (the governing one ahead).
         hazard_state: ``LightState`` value of that light (-1 when none / a stop sign).
         hazard_distance: distance to its stop line, m (inf when none).
