@@ -153,6 +153,8 @@ class WorldConfig:
             active radius); None uses the route's value.
         pedestrian_density: 0 .. 1 (1 = one pedestrian per ``pedestrian_spacing`` m of
             sidewalk within the active radius); None uses the route's value.
+        spawn_spacing: spawn points are thinned to one per this many m along each lane
+            before densities apply (0: use every spawn point of the map).
         max_vehicles: hard cap on background vehicles (None: no cap).
         max_pedestrians: hard cap on pedestrians (None: no cap).
         pedestrian_spacing: sidewalk length per pedestrian at density 1, m.
@@ -176,6 +178,7 @@ class WorldConfig:
     active_radius: float = 140.0
     traffic_density: float | None = None
     pedestrian_density: float | None = None
+    spawn_spacing: float = 0.0
     max_vehicles: int | None = None
     max_pedestrians: int | None = 60
     pedestrian_spacing: float = 25.0

@@ -1,7 +1,8 @@
 """Background traffic: spawning, the active area around the ego, parked cars, crashes.
 
 * Density 0..1 maps to a fraction of the town's spawn points *within the active radius*
-  of the ego (1 = a vehicle at every spawn point, Longest6-like).
+  of the ego (1 = a vehicle at every spawn point, Longest6-like). Spawn points are
+  first thinned to one per ``WorldConfig.spawn_spacing`` m along each lane.
 * Only actors within ``active_radius`` of the ego exist and are simulated every tick
   (CARLA's hybrid physics keeps far actors cheap; here they are despawned). Actors that
   leave the radius are removed and replaced by new ones spawned in the ring
@@ -70,6 +71,43 @@ class BackgroundCrash:
     red_light_runner: bool
 
 
+_SPAWN_CACHE: dict[tuple, object] = {}
+
+
+def _spawn_lanes(town_map) -> list[tuple]:
+    """(lane index or None, s) of every spawn point (cached per map)."""
+    key = ("lanes", town_map.name, id(town_map))
+    got = _SPAWN_CACHE.get(key)
+    if got is None:
+        got = []
+        for x, y, yaw in np.asarray(town_map.spawn_points, dtype=float).reshape(-1, 3):
+            q = town_map.lane_at((float(x), float(y)), float(yaw))
+            got.append((q.lane_index, q.s) if q is not None and q.on_lane else (None, 0.0))
+        _SPAWN_CACHE[key] = got
+    return got
+
+
+def _thinned(town_map, spacing: float) -> np.ndarray:
+    """Spawn point indices on lanes, at least ``spacing`` m apart along each lane."""
+    key = ("thin", town_map.name, id(town_map), float(spacing))
+    got = _SPAWN_CACHE.get(key)
+    if got is None:
+        by_lane: dict = {}
+        for k, (li, s) in enumerate(_spawn_lanes(town_map)):
+            if li is not None:
+                by_lane.setdefault(li, []).append((s, k))
+        keep = []
+        for li in sorted(by_lane):
+            last = -np.inf
+            for s, k in sorted(by_lane[li]):
+                if s - last >= spacing:
+                    keep.append(k)
+                    last = s
+        got = np.array(sorted(keep), dtype=np.int64)
+        _SPAWN_CACHE[key] = got
+    return got
+
+
 class TrafficManager:
     """Owns the background vehicles and parked cars of one episode.
 
@@ -93,7 +131,6 @@ class TrafficManager:
         self.crashes: list[BackgroundCrash] = []
         self.retired_km = 0.0
         self._touching: set[tuple[int, int]] = set()
-        self._spawn_lane: dict[int, tuple] = {}
         self._stopped_since: dict[int, float] = {}
         self.parked = self._place_parked()
 
@@ -107,13 +144,12 @@ class TrafficManager:
 
     # ------------------------------------------------------------------ spawning
     def _spawn_lane_of(self, k: int):
-        got = self._spawn_lane.get(k)
-        if got is None:
-            x, y, yaw = (float(v) for v in self.map.spawn_points[k])
-            q = self.map.lane_at((x, y), yaw)
-            got = (q.lane_index, q.s) if q is not None and q.on_lane else (None, 0.0)
-            self._spawn_lane[k] = got
-        return got
+        return _spawn_lanes(self.map)[k]
+
+    def usable_spawn_points(self) -> np.ndarray:
+        """Indices of the spawn points in use: on a lane, thinned to one per
+        ``spawn_spacing`` m along each lane (all of them when the spacing is 0)."""
+        return _thinned(self.map, self.cfg.spawn_spacing)
 
     def _spawn_ok(self, li, s: float, xy: np.ndarray, taken: np.ndarray) -> bool:
         if len(taken) and float(np.min(np.hypot(*(taken - xy).T))) < self.cfg.min_spawn_gap:
@@ -153,13 +189,16 @@ class TrafficManager:
 
     def top_up(self, ego_xy: np.ndarray, density: float, r_min: float,
                extra: np.ndarray | None = None) -> int:
-        """Spawn cars at free spawn points with ``r_min <= distance <= active_radius``
-        from the ego until ``density`` x (spawn points in the active radius) cars exist."""
+        """Spawn cars at free usable spawn points with ``r_min <= distance <=
+        active_radius`` from the ego until ``density`` x (usable spawn points in the active
+        radius) cars exist."""
         cfg = self.cfg
         sp = np.asarray(self.map.spawn_points, dtype=float).reshape(-1, 3)
         if density <= 0 or not len(sp):
             return 0
-        d = np.hypot(sp[:, 0] - ego_xy[0], sp[:, 1] - ego_xy[1])
+        usable = self.usable_spawn_points()
+        d = np.full(len(sp), np.inf)
+        d[usable] = np.hypot(sp[usable, 0] - ego_xy[0], sp[usable, 1] - ego_xy[1])
         in_radius = np.flatnonzero(d <= cfg.active_radius)
         target = int(round(density * len(in_radius)))
         if cfg.max_vehicles is not None:

@@ -119,3 +119,18 @@ def test_crash_with_a_red_light_runner_is_classified():
     assert rid in (crash.a_id, crash.b_id) and crash.red_light_runner
     assert crash.junction_id == jid and not crash.other_is_pedestrian
 
+
+
+def test_spawn_points_thinned_along_lanes():
+    world = _world(0.0, spawn_spacing=30.0)
+    usable = world.traffic.usable_spawn_points()
+    all_points = _world(0.0).traffic.usable_spawn_points()
+    assert 0 < len(usable) < len(all_points) <= len(world.map.spawn_points)
+    by_lane: dict = {}
+    for k in usable:
+        li, s = world.traffic._spawn_lane_of(int(k))
+        by_lane.setdefault(li, []).append(s)
+    for ss in by_lane.values():
+        assert np.all(np.diff(sorted(ss)) >= 30.0)
+    dense = _world(1.0, spawn_spacing=30.0)
+    assert len(dense.traffic.vehicles) < len(_world(1.0).traffic.vehicles)
