@@ -16,10 +16,13 @@ Observation (a minimal state dict until the sensors land):
 * ``command``: the RoadOption value at the ego's route point (-1 .. 6);
 * ``progress``: (1,) share of the route covered, 0 .. 1.
 
-``terminated`` when the route end is reached (within ``completion_tolerance`` m of the
-last point); ``truncated`` when simulation time reaches the time limit. The reward is
-the route progress of the tick, m. ``info``: ``route_completion`` (%), ``route_index``,
-``route_length_m``, ``t`` and ``collisions`` (this tick's ego collisions); the full
+The route's CARLA criteria (:class:`harness.criteria.RouteCriteria`, the route's scoring
+profile) run every tick. ``terminated`` when they end the route (completed, deviated,
+blocked); ``truncated`` when time runs out: CARLA's route timeout, or the optional
+``EnvConfig.time_limit_s``. The reward is the route progress of the tick, m. ``info``:
+``route_completion`` (RC, %), ``route_index``, ``route_length_m``, ``t``, ``events`` (this
+tick's criteria events), ``status`` (the RouteStatus once ended, else None) and
+``collisions`` (this tick's ego collisions); the full
 :class:`~harness.world.state.WorldState` is ``env.unwrapped.state``.
 """
 
@@ -34,6 +37,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from harness.criteria import RouteCriteria
 from harness.world.config import DEFAULT, WorldConfig
 from harness.world.control import VehicleControl
 from harness.world.state import WorldState
@@ -52,18 +56,13 @@ class EnvConfig:
         world: the world config (dt, densities, ...).
         route_points: N, route points in the observation.
         route_spacing: spacing of those points along the dense route, m.
-        time_limit_s: episode time limit, s; None: ``time_base_s + length / time_speed``.
-        time_base_s, time_speed: the default limit's constant (s) and speed (m/s).
-        completion_tolerance: the route is done within this distance of its end, m.
+        time_limit_s: an extra episode time limit, s (None: only CARLA's route timeout).
     """
 
     world: WorldConfig = field(default_factory=lambda: DEFAULT)
     route_points: int = 10
     route_spacing: float = 2.0
     time_limit_s: float | None = None
-    time_base_s: float = 60.0
-    time_speed: float = 2.0
-    completion_tolerance: float = 2.0
 
 
 def default_route(town: str = "town01", length_m: float = 150.0) -> RouteSpec:
@@ -120,6 +119,7 @@ class RouteEnv(gym.Env):
         })
         self.route_spec: RouteSpec | None = None
         self.state: WorldState | None = None
+        self.criteria: RouteCriteria | None = None
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[dict, dict]:
@@ -131,12 +131,9 @@ class RouteEnv(gym.Env):
         self.route_spec = spec
         world_seed = int(seed) if seed is not None else int(self.np_random.integers(2**31 - 1))
         state = self.world.reset(spec, world_seed)
-        length = self.world.route.length_m
-        c = self.config
-        self._time_limit = (c.time_limit_s if c.time_limit_s is not None
-                            else c.time_base_s + length / c.time_speed)
+        self.criteria = RouteCriteria(spec.profile, self.world.route, self.world.map, spec)
         self._last_index = self.world.route_index
-        return self._obs(state), self._info(state)
+        return self._obs(state), self._info(state, [], None)
 
     def step(self, action) -> tuple[dict, float, bool, bool, dict]:
         """Apply ``action`` for one tick; returns (obs, reward, terminated, truncated, info)."""
@@ -147,14 +144,15 @@ class RouteEnv(gym.Env):
             control = VehicleControl(throttle=float(a[0]), steer=float(a[1]), brake=float(a[2]))
         state = self.world.step(control)
         w = self.world
+        events, status = self.criteria.update(state)
         reward = float(w.route_index - self._last_index)
         self._last_index = w.route_index
-        end = w.route.points[-1]
-        terminated = bool(w.route_index >= len(w.route.points) - 1 - int(
-            self.config.completion_tolerance) and math.hypot(
-            end[0] - w.ego.x, end[1] - w.ego.y) <= 2.0 * self.config.completion_tolerance)
-        truncated = bool(not terminated and state.t >= self._time_limit)
-        return self._obs(state), reward, terminated, truncated, self._info(state)
+        limit = self.config.time_limit_s
+        truncated = bool((status is not None and self.criteria.timeout.ended
+                          and not self.criteria.completion.completed)
+                         or (status is None and limit is not None and state.t >= limit))
+        terminated = bool(status is not None and not truncated)
+        return self._obs(state), reward, terminated, truncated, self._info(state, events, status)
 
     def _obs(self, state: WorldState) -> dict:
         w, c = self.world, self.config
@@ -172,9 +170,11 @@ class RouteEnv(gym.Env):
             "progress": np.array([min(max(w.route_completion, 0.0), 1.0)], np.float32),
         }
 
-    def _info(self, state: WorldState) -> dict:
+    def _info(self, state: WorldState, events, status) -> dict:
         w = self.world
         self.state = state
-        return {"route_completion": 100.0 * w.route_completion, "route_index": w.route_index,
-                "route_length_m": float(w.route.length_m), "t": state.t,
+        return {"route_completion": float(self.criteria.route_completion),
+                "route_index": w.route_index, "route_length_m": float(w.route.length_m),
+                "t": state.t, "events": tuple(events),
+                "status": None if status is None else status.value,
                 "collisions": state.collisions}

@@ -92,3 +92,21 @@ def test_reset_from_a_route_file(tmp_path):
     assert env.route_spec.route_id == "b"
     env.reset(seed=1, options={"route": r})
     assert env.route_spec is r
+
+
+def test_info_carries_this_ticks_collision_and_criteria_events():
+    from metrics.records import ActorKind, EventKind
+
+    route = replace(default_route(length_m=80.0), traffic_density=0.0, pedestrian_density=0.0)
+    env = RouteEnv(route, EnvConfig(world=EMPTY))
+    env.reset(seed=0)
+    w = env.world
+    p = w.route.points[15]
+    oid = w.spawn_static_obstacle(p[0], p[1], float(w.route.yaw[15]), 4.0, 2.0)
+    seen_collisions, seen_events = [], []
+    for _ in range(100):
+        *_, info = env.step(VehicleControl(throttle=0.6))
+        seen_collisions.extend(info["collisions"])
+        seen_events.extend(info["events"])
+    assert [(c.other_kind, c.other_id) for c in seen_collisions][:1] == [(ActorKind.LAYOUT, oid)]
+    assert any(e.kind is EventKind.COLLISION_LAYOUT and e.other_id == oid for e in seen_events)
