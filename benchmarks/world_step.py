@@ -3,9 +3,9 @@
 1. Median wall time of one ``World.step`` (one core) with 25, 50, 100 and 200 background
    vehicles near the ego, next to highway-env's own ``highway-v0`` step
    (``road.act()`` + ``road.step(dt)``) with the same vehicle count, in the same run.
-2. Background collisions per 100 vehicle-km over dense traffic (density 1: a car at
-   every spawn point of the active area) in three towns, classified (car-car or
-   car-pedestrian, in a junction or on a lane, red-light runner involved or not).
+2. Background collisions per 100 vehicle-km over dense traffic (traffic and pedestrian
+   density 1: a car at every spawn point of the active area) in three towns, classified
+   (car-car or car-pedestrian, in a junction or on a lane, red-light runner or not).
 
 The ego stays parked at the free curb spot nearest the town centre, braking, so it
 never blocks traffic. Prints a table and rewrites its own section of ``docs/performance.md``
@@ -44,7 +44,8 @@ CRASH_TOWNS = ("town03", "town04", "town10")
 BRAKE = VehicleControl(brake=1.0)
 
 
-def _parked_world(town: str, config, density: float, seed: int) -> World:
+def _parked_world(town: str, config, density: float, seed: int,
+                  pedestrians: float = 0.0) -> World:
     """A world of ``town`` whose ego is parked at the free curb spot nearest the centre."""
     m = get_town(town)
     sp = np.asarray(m.spawn_points)
@@ -55,7 +56,7 @@ def _parked_world(town: str, config, density: float, seed: int) -> World:
     end = m.lane(q.lane_index).position(min(q.s + 5.0, m.lane(q.lane_index).length), 0.0)
     route = RouteSpec("bench", town, ((float(sp[k, 0]), float(sp[k, 1])),
                                       (float(end[0]), float(end[1]))),
-                      traffic_density=density, pedestrian_density=0.0, seed=seed)
+                      traffic_density=density, pedestrian_density=pedestrians, seed=seed)
     world = World(config)
     world.reset(route, seed)
     pk = np.asarray(m.parking_spots)
@@ -108,7 +109,7 @@ def highway_step_ms(n: int, warmup: int, ticks: int) -> float:
 
 def crash_rate(town: str, minutes: float, seed: int) -> dict:
     """Dense traffic for ``minutes`` of simulated time; crash counts and vehicle-km."""
-    world = _parked_world(town, DEFAULT, 1.0, seed)
+    world = _parked_world(town, DEFAULT, 1.0, seed, pedestrians=1.0)
     t0 = time.perf_counter()
     for _ in range(int(round(minutes * 60.0 / DEFAULT.dt))):
         world.step(BRAKE)
@@ -134,8 +135,8 @@ def _markdown(command: str, steps: list, crashes: list) -> str:
     km = sum(c["km"] for c in crashes)
     total = sum(c["crashes"] for c in crashes)
     minutes = sum(c["minutes"] for c in crashes)
-    lines += ["", f"Background collisions, dense traffic (density 1), {minutes:g} simulated "
-              "minutes in total:", "",
+    lines += ["", f"Background collisions, dense traffic and pedestrians (density 1), "
+              f"{minutes:g} simulated minutes in total (vehicle-km: background cars only):", "",
               "| town | sim min | cars at end | vehicle-km | collisions | per 100 vehicle-km |"
               " red-light runner involved | kinds |", "|---|---:|---:|---:|---:|---:|---:|---|"]
     for c in crashes:
