@@ -231,3 +231,22 @@ def cars_along(world, frame: RouteFrame, s0: float, s1: float, half_width: float
     xy = np.array([v.position for v in world.traffic.vehicles]).reshape(-1, 2)
     d = np.hypot(xy[:, None, 0] - pts[None, :, 0], xy[:, None, 1] - pts[None, :, 1])
     return int((d.min(axis=1) < half_width).sum())
+
+
+def first_car_ahead(world, frame: RouteFrame, s0: float, s1: float, half_width: float = 1.5):
+    """The nearest car driving along the route with its centre within ``half_width`` m
+    of it between arc lengths ``s0`` and ``s1``: ``(vehicle, s)``, or None."""
+    i0, i1 = frame.index_at(s0), frame.index_at(s1)
+    pts, yaw = frame.route.points[i0:i1 + 1], frame.route.yaw[i0:i1 + 1]
+    cars = world.traffic.vehicles
+    if not len(pts) or not cars:
+        return None
+    xy = np.array([v.position for v in cars]).reshape(-1, 2)
+    d = np.hypot(xy[:, None, 0] - pts[None, :, 0], xy[:, None, 1] - pts[None, :, 1])  # (N, K)
+    k = d.argmin(axis=1)
+    heading = np.array([v.heading for v in cars])
+    ok = (d[np.arange(len(cars)), k] < half_width) & (np.cos(heading - yaw[k]) > 0.7)
+    if not ok.any():
+        return None
+    j = int(np.flatnonzero(ok)[np.argmin(k[ok])])
+    return cars[j], float(frame.s[i0 + k[j]])

@@ -36,170 +36,72 @@ Params (all optional, numbers in SI units) are listed on each class's
 
 from __future__ import annotations
 
-import enum
-import math
 from dataclasses import replace
-from typing import Any
 
 import numpy as np
 
-from harness.world.layout import LightState
+from harness.world.scenario_base import RouteEvent, ScenarioStatus, actor_xy
 from harness.world.scenario_geometry import (
-    RouteFrame,
     cars_along,
-    cars_on_lanes,
-    crossings,
+    first_car_ahead,
     lane_s,
-    next_junction,
-    upstream,
     vehicles_on,
 )
-from routes.spec import ScenarioSpec
-
-
-class ScenarioStatus(enum.Enum):
-    """Where a scenario event is in its life."""
-
-    PENDING = "pending"  # waiting for the trigger
-    ACTIVE = "active"  # acting
-    DONE = "done"  # finished, its actors removed
-    SKIPPED = "skipped"  # the route geometry did not fit; never acted
-
-
-class RouteEvent:
-    """Base of the scenario events: trigger by route progress, cleanup when passed.
-
-    Attributes:
-        spec: the ScenarioSpec. params: defaults updated with ``spec.params``.
-        status: a :class:`ScenarioStatus`. actor_ids: ids of the actors it spawned.
-        started_t: simulation time of the trigger (None before).
-        note: why it was skipped (empty otherwise).
-    """
-
-    DEFAULTS: dict[str, Any] = {"prepare": 0.0, "cleanup": 40.0}
-    """Param defaults: ``prepare`` (m before the trigger to place static props) and
-    ``cleanup`` (m past the event point after which its actors are removed)."""
-    FAR = 40.0
-    """Actors are removed only when at least this far from the ego, m."""
-
-    def __init__(self, spec: ScenarioSpec) -> None:
-        unknown = set(spec.params) - set(self.DEFAULTS)
-        if unknown:
-            raise ValueError(f"scenario {spec.kind!r}: unknown params {sorted(unknown)}; "
-                             f"valid: {sorted(self.DEFAULTS)}")
-        self.spec = spec
-        self.params = {**self.DEFAULTS, **spec.params}
-        self.status = ScenarioStatus.PENDING
-        self.actor_ids: list[int] = []
-        self.started_t: float | None = None
-        self.note = ""
-        self._frame: RouteFrame | None = None
-        self._prepared = False
-        self.event_s = float(spec.trigger_s)
-
-    # ------------------------------------------------------------------ hook
-    def on_tick(self, world) -> None:
-        """The World's per-tick hook."""
-        if self.status in (ScenarioStatus.DONE, ScenarioStatus.SKIPPED):
-            return
-        if self._frame is None or self._frame.route is not world.route:
-            self._frame = RouteFrame(world.route)
-        s_ego = float(self._frame.s[min(world.route_index, len(self._frame.s) - 1)])
-        trigger = float(self.spec.trigger_s)
-        if not self._prepared and s_ego >= trigger - float(self.params["prepare"]):
-            self._prepared = True
-            self.prepare(world, s_ego)
-        if self.status is ScenarioStatus.PENDING and s_ego >= trigger:
-            self.started_t = world.t
-            self.status = ScenarioStatus.ACTIVE
-            self.start(world, s_ego)
-        if self.status is ScenarioStatus.ACTIVE:
-            self.update(world, s_ego)
-            if s_ego > self.event_s + float(self.params["cleanup"]) and self.finished(world):
-                self.finish(world)
-
-    # ------------------------------------------------------------------ parts
-    def prepare(self, world, s_ego: float) -> None:
-        """Place static props (default: nothing)."""
-
-    def start(self, world, s_ego: float) -> None:
-        """Act at the trigger."""
-
-    def update(self, world, s_ego: float) -> None:
-        """Act every tick while ACTIVE."""
-
-    def finished(self, world) -> bool:
-        """Whether the actors may be removed now: all at least ``FAR`` m from the ego."""
-        return all(_far_from_ego(world, aid, self.FAR) for aid in self.actor_ids)
-
-    def finish(self, world) -> None:
-        """Remove the actors and release anything held."""
-        for aid in self.actor_ids:
-            world.remove_actor(aid)
-        self.status = ScenarioStatus.DONE
-
-    def skip(self, world, why: str) -> None:
-        """Give up: remove anything spawned and do nothing more."""
-        for aid in self.actor_ids:
-            world.remove_actor(aid)
-        self.actor_ids = []
-        self.note = why
-        self.status = ScenarioStatus.SKIPPED
-
-    @property
-    def frame(self) -> RouteFrame:
-        """The route frame (after the first tick)."""
-        assert self._frame is not None
-        return self._frame
-
-
-def _actor_xy(world, actor_id: int) -> tuple[float, float] | None:
-    """Where a scripted actor is, or None once it is gone."""
-    for v in world.traffic.vehicles:
-        if v.id == actor_id:
-            return float(v.position[0]), float(v.position[1])
-    for p in world.pedestrians.pedestrians:
-        if p.id == actor_id:
-            return p.x, p.y
-    for o in world.statics:
-        if o.id == actor_id:
-            return o.box.x, o.box.y
-    return None
-
-
-def _far_from_ego(world, actor_id: int, radius: float) -> bool:
-    xy = _actor_xy(world, actor_id)
-    return xy is None or math.hypot(xy[0] - world.ego.x, xy[1] - world.ego.y) > radius
+from harness.world.scenario_junction import (
+    CrossingTraffic,
+    PedestrianInTurn,
+    RedLightRunner,
+    UnsignalisedCrossing,
+)
 
 
 class LeadingBrake(RouteEvent):
-    """A leading car that brakes hard to a stop (CARLA S2 / S5)."""
+    """A leading car that brakes hard to a stop (CARLA S2 / S5).
+
+    At the trigger, the first car ahead of the ego on its route within ``gap + 16``
+    m becomes the leader (dense traffic); without one, a car is spawned ``gap`` m
+    ahead at ``speed``. After it has driven ``drive`` m it brakes at ``decel`` to a
+    stop, waits ``wait`` s and drives on as ordinary traffic. If neither works by
+    ``give_up`` m past the trigger, the event is skipped.
+    """
 
     DEFAULTS = {**RouteEvent.DEFAULTS, "gap": 25.0, "speed": 7.0, "drive": 30.0,
-                "decel": 5.0, "wait": 4.0, "cleanup": 60.0}
+                "decel": 5.0, "wait": 4.0, "cleanup": 60.0, "give_up": 60.0}
 
     def start(self, world, s_ego: float) -> None:
+        self.car: int | None = None
+        self._adopted = False
+
+    def _find_leader(self, world, s_ego: float) -> None:
         p, fr = self.params, self.frame
-        for extra in (0.0, 8.0, 16.0):
-            s = s_ego + float(p["gap"]) + extra
-            lanes = fr.lanes_from(s, world.graph)
-            if not lanes or world.graph.junction_of(lanes[0]) is not None:
-                continue
-            s_lane = lane_s(world.map, lanes[0], fr.pose_at(s)[:2])
-            if vehicles_on(world, lanes[0], s_lane - 12.0, s_lane + 12.0) == 0:
-                break
+        ahead = first_car_ahead(world, fr, s_ego + 6.0, s_ego + float(p["gap"]) + 16.0)
+        if ahead is not None and world.graph.junction_of(tuple(ahead[0].lane_index)) is None:
+            self.car, self._adopted = ahead[0].id, True
         else:
-            self.skip(world, "no free spot ahead of the ego")
-            return
-        v = float(p["speed"])
-        self.car = world.spawn_scripted_vehicle(lanes[0], s_lane, v, route=lanes,
-                                                target_speed=v)
-        self.actor_ids.append(self.car)
+            for extra in (0.0, 8.0, 16.0):
+                s = s_ego + float(p["gap"]) + extra
+                lanes = fr.lanes_from(s, world.graph)
+                if not lanes or world.graph.junction_of(lanes[0]) is not None:
+                    continue
+                s_lane = lane_s(world.map, lanes[0], fr.pose_at(s)[:2])
+                if vehicles_on(world, lanes[0], s_lane - 12.0, s_lane + 12.0) == 0:
+                    v = float(p["speed"])
+                    self.car = world.spawn_scripted_vehicle(lanes[0], s_lane, v, route=lanes,
+                                                            target_speed=v)
+                    self.actor_ids.append(self.car)
+                    break
+            else:
+                if s_ego > float(self.spec.trigger_s) + float(p["give_up"]):
+                    self.skip(world, "no leader and no free spot ahead of the ego")
+                return
         self._odo0 = world.vehicle(self.car).odometer
         self._phase, self._stop_t = "drive", None
-        self.event_s = s + float(p["drive"])
+        self.event_s = s_ego + float(p["gap"]) + float(p["drive"])
 
     def update(self, world, s_ego: float) -> None:
+        if self.car is None:
+            self._find_leader(world, s_ego)
+            return
         try:
             car = world.vehicle(self.car)
         except KeyError:
@@ -221,7 +123,7 @@ class LeadingBrake(RouteEvent):
                 self._phase = "go"
 
     def finished(self, world) -> bool:
-        return self._phase == "go" and super().finished(world)
+        return self.car is not None and self._phase == "go" and super().finished(world)
 
 
 class PedestrianBehindParked(RouteEvent):
@@ -259,221 +161,59 @@ class PedestrianBehindParked(RouteEvent):
         self.actor_ids.append(world.spawn_scripted_pedestrian(path, float(p["speed"])))
 
 
-class PedestrianInTurn(RouteEvent):
-    """A pedestrian (or a slow cyclist) on the road the ego turns into (CARLA S4).
-
-    Both wait until the ego enters the junction (so a red light does not spoil the
-    timing). ``actor="pedestrian"`` crosses the exit road ``offset`` m past the
-    junction at ``speed``, starting so that it reaches the ego's lane about ``lead``
-    s before the ego does; ``actor="cyclist"`` appears ``offset + 6`` m past the
-    junction on the ego's exit lane, rides ``ride`` m at ``cyclist_speed``, then
-    joins the traffic at normal speed.
-    """
-
-    DEFAULTS = {**RouteEvent.DEFAULTS, "actor": "pedestrian", "offset": 4.0, "speed": 1.6,
-                "cyclist_speed": 4.0, "ride": 40.0, "lead": 1.0}
-
-    def start(self, world, s_ego: float) -> None:
-        if self.params["actor"] not in ("pedestrian", "cyclist"):
-            raise ValueError(f"pedestrian_in_turn: actor must be 'pedestrian' or 'cyclist', "
-                             f"got {self.params['actor']!r}")
-        span = next_junction(self.frame, world.graph, s_ego - 5.0)
-        if span is None:
-            self.skip(world, "no junction ahead")
-            return
-        self.event_s = span.exit_s + float(self.params["offset"])
-        self._entry_s = span.entry_s
-        self._waiting = True
-        self._bike: int | None = None
-
-    def update(self, world, s_ego: float) -> None:
-        if self._bike is not None:
-            car = world.vehicle(self._bike) if _actor_xy(world, self._bike) else None
-            if car is not None and car.odometer >= float(self.params["ride"]):
-                world.set_target_speed(self._bike, None)
-                self._bike = None
-        if not self._waiting or s_ego < self._entry_s - 3.0:
-            return  # not before the ego is committed to its turn (not held at a light)
-        p, fr = self.params, self.frame
-        s = self.event_s
-        if p["actor"] == "cyclist":
-            lanes = fr.lanes_from(s + 6.0, world.graph)
-            v = float(p["cyclist_speed"])
-            self._bike = world.spawn_scripted_vehicle(
-                lanes[0], lane_s(world.map, lanes[0], fr.pose_at(s + 6.0)[:2]), v,
-                route=lanes, target_speed=v, bicycle=True)
-            self.actor_ids.append(self._bike)
-            self._waiting = False
-            return
-        w = float(world.map.lane(fr.lane_at(s)).width_at(0.0))
-        start_lat, walk, speed = -(0.5 * w + 2.0), 2.0 * w + 4.0, float(p["speed"])
-        t_ego = (s - s_ego) / max(world.ego.speed, 4.0)  # when the ego reaches the crossing
-        t_ped = (abs(start_lat) - 1.0 + 3.0) / speed  # curb walk + to the ego's lane
-        if t_ego > t_ped + float(p["lead"]):
-            return
-        yaw = fr.pose_at(s)[2]
-        a = np.array(fr.point_beside(s, start_lat))
-        back = a - 3.0 * np.array([math.cos(yaw), math.sin(yaw)])  # along the curb
-        b = np.array(fr.point_beside(s, start_lat + walk))
-        self.actor_ids.append(world.spawn_scripted_pedestrian(np.stack([back, a, b]), speed))
-        self._waiting = False
-
-
 class LaneObstacle(RouteEvent):
-    """A broken-down car blocking the ego's lane (CARLA S6-like / construction)."""
+    """A broken-down car blocking the ego's lane (CARLA S6-like / construction).
+
+    From the trigger on, a static car is placed ``distance`` m ahead of the ego as
+    soon as no car is between the ego and that spot (away from junctions). In
+    dense traffic, the first car ahead within ``distance + 20`` m breaks down
+    instead: it stops in its lane and stays until the ego has passed it. Skipped
+    if neither happened by ``give_up`` m past the trigger.
+    """
 
     DEFAULTS = {**RouteEvent.DEFAULTS, "distance": 40.0, "length": 4.6, "width": 2.0,
                 "lateral": 0.0, "give_up": 100.0, "cleanup": 25.0}
 
+    def start(self, world, s_ego: float) -> None:
+        self._broken: int | None = None
+        self._placed = False
+
+    def _clear_of_junctions(self, world, s: float) -> bool:
+        half = 0.5 * float(self.params["length"]) + 15.0
+        return all(world.map.in_junction(self.frame.pose_at(s + ds)[:2]) is None
+                   for ds in (-half, -0.5 * half, 0.0, 0.5 * half, half))
+
     def update(self, world, s_ego: float) -> None:
-        if self.actor_ids:
+        if self._broken is not None:
+            if s_ego > self.event_s + 10.0 and actor_xy(world, self._broken) is not None:
+                world.set_target_speed(self._broken, None)  # repaired: drives on
+                self._broken = None
+            return
+        if self._placed:
             return
         p, fr = self.params, self.frame
         if s_ego > float(self.spec.trigger_s) + float(p["give_up"]):
             self.skip(world, "the lane ahead never came free")
             return
         s = s_ego + float(p["distance"])
-        half = 0.5 * float(p["length"]) + 6.0
-        for ds in (-half, 0.0, half):
-            if world.map.in_junction(fr.pose_at(s + ds)[:2]) is not None:
-                return  # wait until the spot is clear of junctions
-        if cars_along(world, fr, s_ego + 3.0, s + half) > 0:
-            return  # a car between the ego and the spot: try again next tick
-        x, y = fr.point_beside(s, float(p["lateral"]))
-        self.actor_ids.append(world.spawn_static_obstacle(
-            x, y, fr.pose_at(s)[2], float(p["length"]), float(p["width"])))
-        self.event_s = s
-
-
-class CrossingTraffic(RouteEvent):
-    """A car crossing the ego's junction path, timed to meet the ego (CARLA S7-S10).
-
-    Params: ``speed`` of the crossing car; ``side`` (``"any"``, ``"left"``,
-    ``"right"``); ``delay`` (s) added to its arrival; ``obey_rules`` (False: it
-    neither stops nor yields); ``hold`` (s) how long lights stay forced;
-    ``sync_until`` (m): its speed is re-timed every tick to meet the ego until it
-    is this close to the conflict point (0: never). At an all-way stop the car is
-    sent once the ego has stopped at its line.
-    """
-
-    DEFAULTS = {**RouteEvent.DEFAULTS, "speed": 8.0, "side": "any", "delay": 0.0,
-                "obey_rules": False, "hold": 25.0, "cleanup": 30.0, "sync_until": 12.0}
-    FORCE_LIGHTS = False
-    START_ACCEL = 2.0
-    """Expected acceleration of an ego starting from standstill (arrival timing), m/s^2."""
-
-    def start(self, world, s_ego: float) -> None:
-        self._span = next_junction(self.frame, world.graph, s_ego)
-        self._forced: list[int] = []
-        self.car: int | None = None
-        self._stopped = False
-        if self._span is None:
-            self.skip(world, "no junction ahead")
+        if cars_along(world, fr, s_ego + 3.0, s + 0.5 * float(p["length"]) + 6.0) == 0:
+            if self._clear_of_junctions(world, s):
+                x, y = fr.point_beside(s, float(p["lateral"]))
+                self.actor_ids.append(world.spawn_static_obstacle(
+                    x, y, fr.pose_at(s)[2], float(p["length"]), float(p["width"])))
+                self.event_s, self._placed = s, True
             return
-        self.event_s = self._span.exit_s
-        if self.FORCE_LIGHTS:
-            self._force(world, self._span)
-
-    def _ego_arrival(self, world, d: float) -> float:
-        v = world.ego.speed
-        if v < 1.0:
-            return math.sqrt(2.0 * max(d, 0.0) / self.START_ACCEL)
-        return d / max(v, 5.0)
-
-    def _try_spawn(self, world, s_ego: float) -> None:
-        span, p = self._span, self.params
-        if s_ego > span.entry_s:
-            self.skip(world, "the ego entered the junction before a crossing car could start")
+        ahead = first_car_ahead(world, fr, s_ego + 15.0, s + 20.0)
+        if ahead is None or not self._clear_of_junctions(world, ahead[1]):
             return
-        ctl = world.map.control_for_lane(span.approach)
-        if ctl is not None and not hasattr(ctl, "group"):  # a stop sign: wait for the stop
-            self._stopped |= world.ego.speed < 0.1 and span.entry_s - s_ego < 12.0
-            if not self._stopped:
-                return
-        want = {"left": 1, "right": -1}.get(str(p["side"]))
-        v = float(p["speed"])
-        for c in crossings(world.map, world.graph, self.frame, span):
-            if want is not None and c.side != want:
-                continue
-            t_meet = self._ego_arrival(world, c.s_on_route - s_ego) + float(p["delay"])
-            run_up = v * t_meet - c.s_on_connector
-            if run_up < 5.0:
-                continue
-            lanes, s0 = upstream(world.graph, c.approach, run_up)
-            if cars_on_lanes(world, lanes, s0 - 10.0):
-                continue  # its approach is occupied (a queue): try another
-            route = lanes + [c.connector] + list(world.graph.info(c.connector).successors[:1])
-            self.car = world.spawn_scripted_vehicle(lanes[0], s0, v, route=route,
-                                                    obey_rules=bool(p["obey_rules"]),
-                                                    target_speed=v)
-            self.actor_ids.append(self.car)
-            self._crossing, self._lanes = c, lanes + [c.connector]
-            return
-        if self._stopped or ctl is None or hasattr(ctl, "group"):
-            self.skip(world, "no free crossing approach")
+        car, s_car = ahead
+        if car.scripted:
+            return  # another scenario's car
+        world.set_target_speed(car.id, 0.0)
+        self._broken, self.event_s, self._placed = car.id, s_car, True
 
-    def _force(self, world, span) -> None:
-        """Ego's light green, every other light of the junction red (a car runs one)."""
-        ego_ctl = world.map.control_for_lane(span.approach)
-        for tl in world.map.traffic_lights:
-            if tl.junction_id != span.junction_id:
-                continue
-            mine = ego_ctl is not None and tl.id == ego_ctl.id
-            world.signals.force_light(tl.id, LightState.GREEN if mine else LightState.RED)
-            self._forced.append(tl.id)
-
-    def _sync(self, world, s_ego: float) -> None:
-        """Scenario-runner ``SyncArrival``: set the crossing car's speed so that it
-        reaches the conflict point when the ego does, until it is ``sync_until`` m
-        from it (then it keeps its speed)."""
-        try:
-            car = world.vehicle(self.car)
-        except KeyError:
-            return
-        li = tuple(car.lane_index)
-        if li not in self._lanes:
-            return
-        k = self._lanes.index(li)
-        d_car = sum(world.graph.info(x).length for x in self._lanes[k:-1]) - car.s
-        d_car += self._crossing.s_on_connector
-        d_ego = self._crossing.s_on_route - s_ego
-        if d_car < float(self.params["sync_until"]) or d_ego < 0.0:
-            return
-        v = float(self.params["speed"])
-        want = d_car / max(self._ego_arrival(world, d_ego), 0.1)
-        world.set_target_speed(self.car, float(np.clip(want, 0.5 * v, 1.6 * v)))
-
-    def update(self, world, s_ego: float) -> None:
-        if self.car is None:
-            self._try_spawn(world, s_ego)
-        elif float(self.params["sync_until"]) > 0:
-            self._sync(world, s_ego)
-        if self._forced and (world.t - self.started_t > float(self.params["hold"])
-                             or s_ego > self.event_s):
-            self._release(world)
-
-    def _release(self, world) -> None:
-        for lid in self._forced:
-            world.signals.force_light(lid, None)
-        self._forced = []
-
-    def skip(self, world, why: str) -> None:
-        self._release(world)
-        super().skip(world, why)
-
-    def finish(self, world) -> None:
-        self._release(world)
-        super().finish(world)
-
-
-class RedLightRunner(CrossingTraffic):
-    """At a signalised junction: the ego has green, the crossing car runs its red."""
-
-    FORCE_LIGHTS = True
-
-
-class UnsignalisedCrossing(CrossingTraffic):
-    """At an uncontrolled (or stop) junction: the crossing car does not yield."""
+    def finished(self, world) -> bool:
+        return self._broken is None and super().finished(world)
 
 
 EVENTS: dict[str, type[RouteEvent]] = {
@@ -506,3 +246,10 @@ def install_scenarios(world, route_spec) -> list[RouteEvent]:
     for ev in events:
         world.add_scenario(ev)
     return events
+
+
+__all__ = [
+    "EVENTS", "CrossingTraffic", "LaneObstacle", "LeadingBrake", "PedestrianBehindParked",
+    "PedestrianInTurn", "RedLightRunner", "RouteEvent", "ScenarioStatus",
+    "UnsignalisedCrossing", "build_events", "install_scenarios",
+]

@@ -219,3 +219,38 @@ def test_skipped_without_a_junction_ahead():
     Driver(w).run(5.0)
     assert ev.status is ScenarioStatus.SKIPPED and "junction" in ev.note
     assert ev.actor_ids == []
+
+
+def _background_car_ahead(w, frame, s, speed):
+    """A background (not scripted) car on the route's lane at route arc length ``s``."""
+    from harness.world.scenario_geometry import lane_s
+
+    li = frame.lane_at(s)
+    return w.traffic.spawn_vehicle(li, lane_s(w.map, li, frame.pose_at(s)[:2]), speed)
+
+
+def test_leading_brake_adopts_the_car_already_ahead():
+    w, (ev,) = _world(EAST, ScenarioSpec("leading_brake", 20.0, {"drive": 10.0,
+                                                                  "decel": 4.0}))
+    d = Driver(w, speed=5.0)
+    d.run(10.0, until=lambda w: d.s >= 17.0)
+    car = _background_car_ahead(w, d.frame, d.s + 20.0, 5.0)
+    d.run(10.0, until=lambda w: ev.status is ScenarioStatus.ACTIVE)
+    assert ev.car == car.id and ev.actor_ids == []  # adopted, not spawned
+    d.stop_s = d.s + 2.0
+    d.run(8.0, until=lambda w: car.speed < 0.05)
+    assert car.speed < 0.05 and ev._phase == "brake"
+
+
+def test_lane_obstacle_in_traffic_breaks_down_the_car_ahead():
+    w, (ev,) = _world(EAST, ScenarioSpec("lane_obstacle", 130.0, {"distance": 40.0}))
+    for tl in w.map.traffic_lights:
+        w.signals.force_light(tl.id, LightState.GREEN)
+    d = Driver(w, speed=8.0)
+    d.run(40.0, until=lambda w: d.s >= 125.0)
+    car = _background_car_ahead(w, d.frame, d.s + 25.0, 6.0)
+    d.run(10.0, until=lambda w: getattr(ev, "_broken", None) is not None)
+    assert ev._broken == car.id and ev.actor_ids == []
+    d.stop_s = d.s + 5.0
+    d.run(6.0)
+    assert car.speed < 0.05  # stopped in its lane
