@@ -167,6 +167,21 @@ class DetourPlanner:
                       np.concatenate([yaw, yawl]), 1.2,
                       ego.width + 2 * c.corridor_margin)  # (K, 5)
         a = actors.take(others)
+        n_path = len(s_path)
+        # Standing actors matter only on the path itself (plus 5 m); moving ones
+        # also on the lane behind / beyond it, and along their forecast (expert).
+        moving = a.speed >= 0.5
+        still = ~moving
+        if still.any():
+            end = path_poses(g, np.arange(off.s3, off.s3 + 5.0, 1.0), off)
+            tip = boxes(*end, 1.2, ego.width + 2 * c.corridor_margin)
+            path_sweep = np.concatenate([sweep[:n_path], tip])
+            sb = boxes(a.x[still], a.y[still], a.yaw[still], a.length[still], a.width[still])
+            if boxes_overlap(sb[:, None, :], path_sweep[None]).any():
+                return False
+        if not moving.any():
+            return True
+        a = a.take(np.flatnonzero(moving))
         t_pass = (off.s3 - s_ego) / max(c.detour_speed, 1.0) + 2.0
         times = np.linspace(0.0, t_pass, 12) if c.use_forecast else np.array([0.0])
         px = a.x[:, None] + (a.speed * np.cos(a.yaw))[:, None] * times[None]  # (N, T)

@@ -250,3 +250,23 @@ def first_car_ahead(world, frame: RouteFrame, s0: float, s1: float, half_width: 
         return None
     j = int(np.flatnonzero(ok)[np.argmin(k[ok])])
     return cars[j], float(frame.s[i0 + k[j]])
+
+
+def oncoming_cars(world, frame: RouteFrame, s0: float, s1: float, lat_min: float,
+                  lat_max: float) -> list:
+    """Cars driving against the route on its left (``lat_min <= lateral <= lat_max``
+    m) whose centre projects between arc lengths ``s0`` and ``s1``."""
+    i0, i1 = frame.index_at(s0), frame.index_at(s1)
+    pts, yaw = frame.route.points[i0:i1 + 1], frame.route.yaw[i0:i1 + 1]
+    cars = world.traffic.vehicles
+    if len(pts) < 2 or not cars:
+        return []
+    xy = np.array([v.position for v in cars]).reshape(-1, 2)
+    d = np.hypot(xy[:, None, 0] - pts[None, :, 0], xy[:, None, 1] - pts[None, :, 1])
+    k = d.argmin(axis=1)
+    dx, dy = xy[:, 0] - pts[k, 0], xy[:, 1] - pts[k, 1]
+    lat = -dx * np.sin(yaw[k]) + dy * np.cos(yaw[k])
+    heading = np.array([v.heading for v in cars])
+    inside = (k > 0) & (k < len(pts) - 1)
+    ok = inside & (lat >= lat_min) & (lat <= lat_max) & (np.cos(heading - yaw[k]) < -0.7)
+    return [cars[j] for j in np.flatnonzero(ok)]

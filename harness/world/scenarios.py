@@ -45,6 +45,7 @@ from harness.world.scenario_geometry import (
     cars_along,
     first_car_ahead,
     lane_s,
+    oncoming_cars,
     vehicles_on,
 )
 from harness.world.scenario_junction import (
@@ -169,21 +170,56 @@ class LaneObstacle(RouteEvent):
     dense traffic, the first car ahead within ``distance + 20`` m breaks down
     instead: it stops in its lane and stays until the ego has passed it. Skipped
     if neither happened by ``give_up`` m past the trigger.
+
+    While the ego is within ``hold_from`` m behind the obstacle, oncoming cars
+    between ``hold_gap`` and ``hold_gap + 70`` m beyond it are held (they stop and
+    wait), so that a gap opens for the ego to pass on the opposite lane, as the
+    leaderboard-2.0 obstacle scenarios do (``ChangeOppositeBehavior``); they are
+    released when the ego is past the obstacle or after ``hold_max`` s.
     """
 
     DEFAULTS = {**RouteEvent.DEFAULTS, "distance": 40.0, "length": 4.6, "width": 2.0,
-                "lateral": 0.0, "give_up": 100.0, "cleanup": 25.0}
+                "lateral": 0.0, "give_up": 100.0, "cleanup": 25.0, "hold_from": 30.0,
+                "hold_gap": 35.0, "hold_max": 60.0}
 
     def start(self, world, s_ego: float) -> None:
         self._broken: int | None = None
         self._placed = False
+        self._held: set[int] = set()
+        self._hold_t0: float | None = None
 
     def _clear_of_junctions(self, world, s: float) -> bool:
         half = 0.5 * float(self.params["length"]) + 15.0
         return all(world.map.in_junction(self.frame.pose_at(s + ds)[:2]) is None
                    for ds in (-half, -0.5 * half, 0.0, 0.5 * half, half))
 
+    def _hold_oncoming(self, world, s_ego: float) -> None:
+        p = self.params
+        done = s_ego > self.event_s + 5.0 or (
+            self._hold_t0 is not None and world.t - self._hold_t0 > float(p["hold_max"]))
+        if done:
+            self._release(world)
+            return
+        if s_ego < self.event_s - float(p["hold_from"]):
+            return
+        self._hold_t0 = self._hold_t0 if self._hold_t0 is not None else world.t
+        w = float(world.map.lane(self.frame.lane_at(self.event_s)).width_at(0.0))
+        s0 = self.event_s + float(p["hold_gap"])
+        for car in oncoming_cars(world, self.frame, s0, s0 + 70.0, 0.5 * w, 2.5 * w):
+            if car.id not in self._held and not car.scripted:
+                world.set_target_speed(car.id, 0.0)
+                self._held.add(car.id)
+
+    def _release(self, world) -> None:
+        for cid in self._held:
+            if actor_xy(world, cid) is not None:
+                world.set_target_speed(cid, None)
+        self._held = set()
+        self._hold_t0 = -1e9  # never again
+
     def update(self, world, s_ego: float) -> None:
+        if self._placed:
+            self._hold_oncoming(world, s_ego)
         if self._broken is not None:
             if s_ego > self.event_s + 10.0 and actor_xy(world, self._broken) is not None:
                 world.set_target_speed(self._broken, None)  # repaired: drives on
@@ -213,7 +249,11 @@ class LaneObstacle(RouteEvent):
         self._broken, self.event_s, self._placed = car.id, s_car, True
 
     def finished(self, world) -> bool:
-        return self._broken is None and super().finished(world)
+        return self._broken is None and not self._held and super().finished(world)
+
+    def finish(self, world) -> None:
+        self._release(world)
+        super().finish(world)
 
 
 EVENTS: dict[str, type[RouteEvent]] = {

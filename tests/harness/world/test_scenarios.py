@@ -254,3 +254,22 @@ def test_lane_obstacle_in_traffic_breaks_down_the_car_ahead():
     d.stop_s = d.s + 5.0
     d.run(6.0)
     assert car.speed < 0.05  # stopped in its lane
+
+
+def test_lane_obstacle_holds_oncoming_traffic_to_open_a_gap():
+    w, (ev,) = _world(EAST, ScenarioSpec("lane_obstacle", 130.0, {"distance": 40.0,
+                                                                   "hold_max": 5.0}))
+    for tl in w.map.traffic_lights:
+        w.signals.force_light(tl.id, LightState.GREEN)
+    d = Driver(w, speed=8.0)
+    d.run(40.0, until=lambda w: ev.actor_ids)
+    s_obs = ev.event_s
+    # an oncoming car on the opposite lane, 70 m beyond the obstacle
+    x, y = d.frame.point_beside(s_obs + 70.0, 3.5)
+    q = w.map.lane_at((x, y), heading=math.pi)
+    car = w.traffic.spawn_vehicle(q.lane_index, q.s, 6.0)
+    d.stop_s = s_obs - 8.0
+    d.run(10.0, until=lambda w: car.id in ev._held)
+    assert car.id in ev._held and car.speed_override == 0.0
+    d.run(6.0)  # hold_max expired: released
+    assert not ev._held and car.speed_override is None
