@@ -136,7 +136,9 @@ def _markdown(command: str, steps: list, crashes: list) -> str:
     total = sum(c["crashes"] for c in crashes)
     minutes = sum(c["minutes"] for c in crashes)
     lines += ["", f"Background collisions, dense traffic and pedestrians (density 1), "
-              f"{minutes:g} simulated minutes in total (vehicle-km: background cars only):", "",
+              f"{minutes:g} simulated minutes in total. A collision is a new contact between "
+              "two background actors (car-car or car-pedestrian); vehicle-km counts background "
+              "cars only; the ego is parked.", "",
               "| town | sim min | cars at end | vehicle-km | collisions | per 100 vehicle-km |"
               " red-light runner involved | kinds |", "|---|---:|---:|---:|---:|---:|---:|---|"]
     for c in crashes:
@@ -167,8 +169,8 @@ def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; returns the exit code."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smoke run (small, seconds)")
-    ap.add_argument("--minutes", type=float, default=10.0,
-                    help="simulated minutes of dense traffic per town (default 10)")
+    ap.add_argument("--minutes", type=float, default=20.0,
+                    help="simulated minutes of dense traffic per town (default 20)")
     ap.add_argument("--out", type=Path, default=Path("docs/performance.md"),
                     help="markdown file whose world_step section is rewritten")
     args = ap.parse_args(argv)
@@ -191,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
               f"collisions ({c['red']} with a red-light runner) {c['kinds']}, "
               f"{c['wall_s']:.0f} s wall", flush=True)
     command = "python benchmarks/world_step.py" + (" --quick" if args.quick else "") + (
-        f" --minutes {args.minutes:g}" if not args.quick and args.minutes != 10.0 else "")
+        f" --minutes {args.minutes:g}" if not args.quick and args.minutes != 20.0 else "")
     write_section(args.out, _markdown(command, steps, crashes))
     print(f"wrote the world_step section of {args.out}")
     return 0
