@@ -8,7 +8,7 @@ forwards after a warm-up, the median CPU time of the process (on a shared machin
 core spends on a tick, without the waits for a core), and the wall-clock median, minimum and
 p90 with the load average they were taken at. ``--breakdown`` adds per-module wall times;
 ``--write-docs`` records the line, with its command, between the markers of
-``docs/interactionnet.md``.
+``docs/interactionnet.md``. ``--no-bev-seg`` skips the BEV map, which driving does not use.
 
     .venv/bin/python benchmarks/interactionnet_inference.py --preset cpu --write-docs
 """
@@ -69,6 +69,9 @@ def main() -> None:
     parser.add_argument("--points", type=int, default=8000, help="LiDAR points per tick")
     parser.add_argument("--breakdown", action="store_true", help="per-module medians")
     parser.add_argument("--write-docs", action="store_true", help="record in the docs")
+    parser.add_argument(
+        "--no-bev-seg", action="store_true", help="skip the BEV map, as a driving agent may"
+    )
     args = parser.parse_args()
     if args.repeats < 1 or args.points < 1:
         parser.error("--repeats and --points must be >= 1")
@@ -83,12 +86,12 @@ def main() -> None:
     cpu: list[float] = []  # CPU seconds of this process: what waiting for a core does not add
     with torch.inference_mode():
         for _ in range(args.warmup):
-            output, _ = model(batch)
+            output, _ = model(batch, run_bev_seg=not args.no_bev_seg)
         if args.breakdown:
             _instrument(model, times)
         for _ in range(args.repeats):
             t0, c0 = time.perf_counter(), time.process_time()
-            output, _ = model(batch)
+            output, _ = model(batch, run_bev_seg=not args.no_bev_seg)
             total.append(time.perf_counter() - t0)
             cpu.append(time.process_time() - c0)
     n_others = int(output.jpp.others_valid.sum())
@@ -105,7 +108,9 @@ def main() -> None:
     print(f"interactionnet preset={args.preset} threads=1 batch=1 {line}")
     if args.write_docs:
         argv = [a for a in sys.argv[1:] if a not in ("--write-docs", "--breakdown")]
-        tag = f"- `{args.preset}`, {args.points} points:"
+        tag = f"- `{args.preset}`, {args.points} points" + (
+            ", no BEV map:" if args.no_bev_seg else ":"
+        )
         write_docs(tag, line, " ".join([".venv/bin/python", sys.argv[0], *argv]))
     for name, values in times.items():
         med, low = statistics.median(values) * 1000, min(values) * 1000

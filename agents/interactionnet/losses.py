@@ -80,6 +80,8 @@ def compute_losses(
     config: InteractionNetConfig,
 ) -> LossTerms:
     """All loss terms for a batch; terms whose targets are missing are 0."""
+    if output.bev_seg_logits is None:
+        raise ValueError("losses need the BEV map: run the model with run_bev_seg=True")
     zero = output.bev_seg_logits.new_zeros(())
     det = render_detection_targets(targets.boxes, targets.box_classes, targets.box_valid, config)
     heat, box, ori, off = detection_loss(output, det)

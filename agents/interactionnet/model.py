@@ -62,13 +62,19 @@ class InteractionNet(nn.Module):
         run_jpp: bool = True,
         return_attention: bool = False,
         all_branches: bool = False,
+        run_bev_seg: bool = True,
     ) -> tuple[InteractionNetOutput, LossTerms | None]:
         """Run the model; with ``targets`` also compute :class:`LossTerms`.
 
         ``run_jpp=False`` skips joint planning and prediction (perception-only training).
         ``return_attention`` fills ``output.jpp.local_attention`` (paper Fig. 4).
         ``all_branches`` fills ``output.jpp.ego_branches`` with every behaviour's plan.
+        ``run_bev_seg=False`` skips the BEV map, which driving does not use (inference only).
         """
+        if targets is not None and not run_bev_seg:
+            raise ValueError(
+                "the BEV map is needed for the losses: run_bev_seg=False is inference-only"
+            )
         b = batch.batch_size
         n_cam = batch.images.shape[1]
         # Perception: segment, paint, pillarise.
@@ -82,7 +88,7 @@ class InteractionNet(nn.Module):
         feature = self.backbone(canvas)  # F: (B, C, H/2, W/2)
         maps = self.det_head(feature)
         detections = decode_detections(maps, self.config)
-        bev_logits = self.bev_head(feature)  # (B, 3, H, W)
+        bev_logits = self.bev_head(feature) if run_bev_seg else None  # (B, 3, H, W)
         stop_logit = None
         if hasattr(self, "stop_head"):
             stop_logit = self.stop_head(encoded.view(b, n_cam, *encoded.shape[1:]))

@@ -63,6 +63,25 @@ class PointPainter(nn.Module):
     No parameters: softmax probabilities are painted, as in PointPainting.
     """
 
+    @staticmethod
+    def _project(
+        xyz1: torch.Tensor, batch_index: torch.Tensor, projections: torch.Tensor
+    ) -> torch.Tensor:
+        """(P, 4) homogeneous points -> (P, N_cam * 3) (u w, v w, w) per camera.
+
+        One matmul per sample: gathering a (3, 4) matrix per point and camera costs more
+        than the projection itself.
+        """
+        b = projections.shape[0]
+        mats = projections.reshape(b, -1, 4).transpose(1, 2)  # (B, 4, N_cam * 3)
+        if b == 1:
+            return xyz1 @ mats[0]
+        out = xyz1.new_empty(xyz1.shape[0], mats.shape[-1])
+        for i in range(b):
+            rows = (batch_index == i).nonzero(as_tuple=True)[0]
+            out[rows] = xyz1[rows] @ mats[i]
+        return out
+
     def forward(
         self,
         points: torch.Tensor,
@@ -87,7 +106,7 @@ class PointPainter(nn.Module):
         if n_points == 0:
             return out
         xyz1 = torch.cat([points[:, :3], points.new_ones(n_points, 1)], dim=1)  # (P, 4)
-        uvw = torch.einsum("pcij,pj->pci", projections[batch_index], xyz1)  # (P, N_cam, 3)
+        uvw = self._project(xyz1, batch_index, projections).view(n_points, n_cam, 3)
         depth = uvw[..., 2]
         uv = torch.floor(uvw[..., :2] / depth.clamp_min(1e-6).unsqueeze(-1))  # (P, N_cam, 2)
         u, v = uv[..., 0], uv[..., 1]  # column, row

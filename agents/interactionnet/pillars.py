@@ -104,10 +104,13 @@ class PillarEncoder(nn.Module):
         if feats.shape[0] == 1 and self.training:
             feats, flat = feats.repeat(2, 1), flat.repeat(2)  # BatchNorm needs 2 values
         point_feats = self.pointnet(feats)  # (P', C_p)
-        # Scatter-max channel-major, (C_p, B*H*W), so the canvas needs no transpose copy.
-        canvas = point_feats.new_zeros(self.out_channels, cells)
-        index = flat.view(1, -1).expand(self.out_channels, -1)  # (C_p, P')
-        canvas = canvas.scatter_reduce(1, index, point_feats.t(), reduce="amax", include_self=False)
+        # Scatter-max channel-major, (C_p, B*H*W), so the canvas needs no transpose copy. The
+        # PointNet ends in a ReLU (>= 0), so a max that includes the zero canvas is the same
+        # max as scatter_max's (empty pillars stay 0), at half the cost.
+        index = flat.view(1, -1).expand(self.out_channels, -1).contiguous()  # (C_p, P')
+        canvas = point_feats.new_zeros(self.out_channels, cells).scatter_reduce(
+            1, index, point_feats.t().contiguous(), reduce="amax", include_self=True
+        )
         canvas = canvas.view(self.out_channels, batch_size, h, w).transpose(0, 1)
         return canvas.contiguous()  # (B, C_p, H, W); a no-op copy for B = 1
 

@@ -102,7 +102,8 @@ class InteractionNetOutput:
         image_seg_logits: (B, N_cam, 5, H, W) ERFNet logits.
         detection_maps: raw CenterPoint maps at head resolution.
         detections: decoded boxes (ego frame).
-        bev_seg_logits: (B, 3, H_h, W_h) BEV logits (sigmoid per channel).
+        bev_seg_logits: (B, 3, H_h, W_h) BEV logits (sigmoid per channel); None when the
+            forward pass skipped it.
         stop_logit: (B,) logit of "stop for a light / sign", or None without the head.
         jpp: trajectories; None when the forward pass skipped joint planning and prediction.
         others_source: (B, N) long index of each predicted vehicle in ``detections`` (inference)
@@ -113,7 +114,7 @@ class InteractionNetOutput:
     image_seg_logits: torch.Tensor
     detection_maps: DetectionMaps
     detections: Detections
-    bev_seg_logits: torch.Tensor
+    bev_seg_logits: torch.Tensor | None
     stop_logit: torch.Tensor | None
     jpp: JppOutput | None
     others_source: torch.Tensor

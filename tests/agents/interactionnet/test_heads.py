@@ -16,6 +16,7 @@ from agents.interactionnet.heads import (
     bev_seg_loss,
     decode_detections,
     focal_heatmap_loss,
+    max_filter,
 )
 
 from .conftest import TINY
@@ -86,3 +87,10 @@ def test_bev_loss_is_bce():
     target = torch.tensor([[[[1.0, 0.0]]]]).expand(1, 3, 1, 2)
     expected = (math.log(2.0) + math.log(1 + math.exp(2.0))) / 2
     assert float(bev_seg_loss(logits, target)) == pytest.approx(expected, rel=1e-6)
+
+
+@pytest.mark.parametrize("k", [3, 7])
+def test_max_filter_is_max_pool_with_stride_one(k):
+    x = torch.randn(2, 2, 19, 23)
+    expected = torch.nn.functional.max_pool2d(x, k, stride=1, padding=k // 2)
+    torch.testing.assert_close(max_filter(x, k), expected)

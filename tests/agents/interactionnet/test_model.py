@@ -139,3 +139,15 @@ def test_tiny_overfit_on_eight_samples():
     for term in ("total", "jpp", "heatmap"):
         best = min(h[term] for h in last)
         assert first[term] / best > 5.0, (term, first[term], best)
+
+
+def test_the_bev_map_can_be_skipped_at_inference_only():
+    model = InteractionNet(TINY).eval()
+    batch, targets = synthetic_batch(TINY, batch_size=1, num_points=1500)
+    with torch.no_grad():
+        full, _ = model(batch)
+        lean, _ = model(batch, run_bev_seg=False)
+    assert lean.bev_seg_logits is None
+    torch.testing.assert_close(lean.jpp.ego_plan, full.jpp.ego_plan)
+    with pytest.raises(ValueError, match="run_bev_seg"):
+        model(batch, targets, run_bev_seg=False)
