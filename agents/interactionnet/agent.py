@@ -29,6 +29,7 @@ A missing or corrupt checkpoint raises :class:`~.checkpoint.CheckpointError` fro
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -173,26 +174,29 @@ class InteractionNetAgent(AutonomousAgent):
             out, _ = self.model(self._model_input(input_data, command, target, speed))
         self.model_ms.append((time.perf_counter() - t0) * 1000.0)
         p = PlanForControl.from_output(out)
-        self._kept = {"pose": pose, "plan": _to_world(p.plan, pose),
-                      "others": _to_world(p.others_future, pose),
-                      "others_xy": _to_world(p.others_pose[:, :2], pose),
-                      "others_yaw": pose[2] - p.others_pose[:, 2],  # world (CCW) yaw
-                      "size": p.others_size, "stop": p.stop_probability}
+        self._kept = {"pose": pose, "plan": p}
         times = timestamp + np.arange(1, p.plan.shape[0] + 1) / self.config.waypoint_hz
-        self.predictions = {-(k + 1): (times, self._kept["others"][k])
-                            for k in range(self._kept["others"].shape[0])}
+        others = _to_world(p.others_future, pose)  # (N, T, 2)
+        self.predictions = {-(k + 1): (times, others[k]) for k in range(others.shape[0])}
 
     def _plan_now(self, pose: np.ndarray) -> PlanForControl:
-        k = self._kept
-        others_pose = np.concatenate(
-            [_to_ego(k["others_xy"], pose),
-             (-(k["others_yaw"] - pose[2]))[:, None]], axis=1) if len(k["size"]) else \
-            np.zeros((0, 3))
-        return PlanForControl(plan=_to_ego(k["plan"], pose),
-                              others_future=_to_ego(k["others"], pose).reshape(
-                                  -1, k["plan"].shape[0], 2),
-                              others_pose=others_pose, others_size=k["size"],
-                              stop_probability=k["stop"])
+        """The kept plan, predictions and pedestrians moved into the ego frame of ``pose``."""
+        then, p = self._kept["pose"], self._kept["plan"]
+        dyaw = pose[2] - then[2]  # ego-frame yaws (clockwise) grow as the ego turns left
+
+        def move(xy: np.ndarray) -> np.ndarray:
+            return _to_ego(_to_world(xy, then), pose)
+
+        def move_pose(boxes: np.ndarray) -> np.ndarray:
+            out = np.array(boxes, dtype=np.float64)
+            if out.shape[0]:
+                out[:, :2] = move(out[:, :2])
+                out[:, 2] = out[:, 2] + dyaw
+            return out
+
+        return dataclasses.replace(p, plan=move(p.plan), others_future=move(p.others_future),
+                                   others_pose=move_pose(p.others_pose),
+                                   pedestrians=move_pose(p.pedestrians))
 
     def run_step(self, input_data: dict[str, tuple[int, Any]], timestamp: float
                  ) -> VehicleControl:
@@ -206,7 +210,7 @@ class InteractionNetAgent(AutonomousAgent):
             self._run_model(input_data, pose, command, to_ego(target_w, pose[:2], pose[2]),
                             speed, timestamp)
         self.ticks += 1
-        self.plan = self._kept["plan"]  # world (T, 2), for the runner's --record video
+        self.plan = _to_world(self._kept["plan"].plan, self._kept["pose"])  # for --record
         control, self.last_debug = self.controller.step(self._plan_now(pose), speed, command)
         return control
 

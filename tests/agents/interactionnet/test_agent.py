@@ -88,3 +88,70 @@ def test_a_few_ticks_in_the_world(tiny, tmp_path):
         assert all(k < 0 for k in preds)
         for times, xy in preds.values():
             assert times.shape == (tiny.num_waypoints,) and np.isfinite(xy).all()
+
+
+class _StraightModel(torch.nn.Module):
+    """Stands in for the network: 5 m/s straight ahead, one vehicle crossing or not."""
+
+    def __init__(self, config, crossing: bool):
+        super().__init__()
+        self.config, self.crossing = config, crossing
+
+    def forward(self, batch):
+        from types import SimpleNamespace
+
+        t = self.config.num_waypoints
+        steps = torch.arange(1, t + 1, dtype=torch.float32) / self.config.waypoint_hz
+        plan = torch.stack([5.0 * steps, torch.zeros(t)], -1)[None]  # (1, T, 2)
+        if self.crossing:  # from 10 m to the right, driving left across the plan at 4 m/s
+            other = torch.stack([torch.full((t,), 10.0), 10.0 - 4.0 * steps], -1)
+            pose = torch.tensor([[[10.0, 10.0, -np.pi / 2]]])
+        else:  # 4 m to the right, parallel, same speed
+            other = torch.stack([5.0 * steps, torch.full((t,), 4.0)], -1)
+            pose = torch.tensor([[[0.0, 4.0, 0.0]]])
+        jpp = SimpleNamespace(ego_plan=plan, others_future=other[None, None],
+                              others_pose=pose, others_valid=torch.ones(1, 1, dtype=torch.bool))
+        det = SimpleNamespace(valid=torch.zeros(1, 0, dtype=torch.bool),
+                              classes=torch.zeros(1, 0, dtype=torch.long),
+                              boxes=torch.zeros(1, 0, 5))
+        out = SimpleNamespace(jpp=jpp, stop_logit=torch.tensor([-9.0]), detections=det,
+                              others_size=torch.tensor([[[4.5, 2.0]]]))
+        return out, None
+
+
+@pytest.mark.parametrize("crossing", [False, True])
+def test_wrapper_turns_a_plan_into_control_and_world_predictions(tiny, tmp_path, crossing):
+    from harness.sensors.gnss import world_to_gnss
+    from harness.sensors.imu import compass
+
+    agent = InteractionNetAgent()
+    agent.setup(str(_save_tiny(tiny, tmp_path / "m.pt")))
+    agent.model = _StraightModel(tiny, crossing)
+    # Ego at world (100, 50) facing north; route straight north.
+    pts = [(100.0, 50.0 + 10 * k) for k in range(20)]
+    gps = [(dict(zip(("lat", "lon", "z"), world_to_gnss(x, y, 0.0))), 4) for x, y in pts]
+    from agents.api import Location, Rotation, Transform
+
+    world = [(Transform(Location(x, y), Rotation(yaw=90.0)), 4) for x, y in pts]
+    agent.set_global_plan(gps, world)
+    lat, lon, alt = world_to_gnss(100.0, 50.0, 2.4)
+    data = {"gps": (0, np.array([lat, lon, alt])),
+            "imu": (0, np.array([0, 0, 9.81, 0, 0, 0, compass(np.pi / 2)])),
+            "speed": (0, {"speed": 1.0}), "lidar": (0, np.zeros((10, 4), np.float32))}
+    for s in agent.sensors():
+        if s["type"] == "sensor.camera.rgb":
+            data[s["id"]] = (0, np.zeros((s["height"], s["width"], 3), np.uint8))
+    control = agent.run_step(data, 10.0)
+    if crossing:  # the crossing vehicle's predicted box meets the plan: forced stop
+        assert control.brake == 1.0 and control.throttle == 0.0
+        assert agent.last_debug.stop_reason.value == "collision"
+    else:
+        assert control.throttle > 0.0 and control.brake == 0.0 and abs(control.steer) < 0.05
+    (times, xy), = validate_predictions(agent.predictions).values()
+    np.testing.assert_allclose(times, 10.0 + np.arange(1, tiny.num_waypoints + 1) / 4.0)
+    # Ego frame (x forward = north, y right = east) -> world: the parallel car's first
+    # point (1.25, 4) is 4 m east, the crossing car's (10, 9) 9 m east and 10 m north.
+    first = [104.0, 51.25] if not crossing else [109.0, 60.0]
+    np.testing.assert_allclose(xy[0], first, atol=1e-3)
+    np.testing.assert_allclose(agent.plan[-1], [100.0, 50.0 + 5.0 * tiny.num_waypoints / 4],
+                               atol=1e-3)
