@@ -75,6 +75,9 @@ class InteractionNetConfig:
         num_cameras: RGB cameras painted onto the LiDAR (paper: 3, yaw -60/0/60 deg).
         image_hw: (H, W) px the segmentation net is run at (paper silent; LAV 288 x 256).
         lidar_raw_dim: columns of a LiDAR point: x, y, z, intensity (+ optional time code).
+        max_points: at most this many on-grid points per sample are used, evenly spaced in
+            the sensor's order (0 = all; LAV keeps all). Painting and pillars cost grows with
+            the point count.
         seg_channels: ERFNet stage widths (ERFNet: 16, 64, 128).
         seg_blocks: non-bottleneck-1D blocks in stages 2 and 3 (ERFNet: 5, 8).
         seg_decoder_blocks: non-bottleneck-1D blocks after each decoder up-sampling (ERFNet: 2).
@@ -128,6 +131,7 @@ class InteractionNetConfig:
     num_cameras: int = 3
     image_hw: tuple[int, int] = (288, 256)
     lidar_raw_dim: int = 4
+    max_points: int = 0
     seg_channels: tuple[int, int, int] = (16, 64, 128)
     seg_blocks: tuple[int, int] = (5, 8)
     seg_decoder_blocks: int = 2
@@ -252,6 +256,7 @@ CPU = replace(
     seg_channels=(8, 16, 32),
     seg_blocks=(1, 1),
     seg_decoder_blocks=0,
+    max_points=8000,
     x_range=(-10.0, 54.0),
     y_range=(-32.0, 32.0),
     pillar_size=0.5,
@@ -280,6 +285,7 @@ CPU_DEVIATIONS: dict[str, str] = {
     "seg_channels": "ERFNet stages 8 / 16 / 32 wide instead of 16 / 64 / 128",
     "seg_blocks": "1 + 1 non-bottleneck blocks instead of 5 + 8",
     "seg_decoder_blocks": "no decoder blocks, only the up-samplers",
+    "max_points": "8,000 of the ~48,000 on-grid returns of the default 64-channel LiDAR",
     "x_range": "BEV cropped to 64 m x 64 m: 42 m ahead of the ego still fit in a crop",
     "y_range": "BEV cropped to +-32 m (LAV keeps vehicles within 25 m for training)",
     "pillar_size": "0.5 m pillars (128 x 128 canvas) instead of 0.25 m (320 x 320)",

@@ -54,6 +54,24 @@ class InteractionNet(nn.Module):
         """The joint planning and prediction module (stage 2 trains only these)."""
         return list(self.jpp.parameters())
 
+    def _point_subset(
+        self, points: torch.Tensor, batch_index: torch.Tensor, b: int
+    ) -> torch.Tensor:
+        """Indices of the points used: on the BEV grid (the others never reach a pillar), at
+        most ``max_points`` per sample, evenly spaced in the sensor's order."""
+        _, _, on_grid = self.pillars.pillar_index(points[:, :2])
+        keep = on_grid.nonzero(as_tuple=True)[0]  # (P',)
+        cap = self.config.max_points
+        if cap <= 0 or keep.numel() <= cap:
+            return keep
+        parts = []
+        for i in range(b):
+            idx = keep[batch_index[keep] == i] if b > 1 else keep
+            if idx.numel() > cap:
+                idx = idx[torch.linspace(0, idx.numel() - 1, cap, device=idx.device).long()]
+            parts.append(idx)
+        return torch.cat(parts)
+
     def forward(
         self,
         batch: InteractionNetInput,
@@ -83,8 +101,10 @@ class InteractionNet(nn.Module):
         scores = seg_logits.softmax(dim=2)
         if self.config.paint_detach:
             scores = scores.detach()
-        painted = self.painter(batch.points, batch.point_batch, scores, batch.projections)
-        canvas = self.pillars(batch.points, batch.point_batch, painted, b)  # (B, C_p, H, W)
+        keep = self._point_subset(batch.points, batch.point_batch, b)
+        points, point_batch = batch.points[keep], batch.point_batch[keep]  # (P', D), (P',)
+        painted = self.painter(points, point_batch, scores, batch.projections)  # (P', 5)
+        canvas = self.pillars(points, point_batch, painted, b)  # (B, C_p, H, W)
         feature = self.backbone(canvas)  # F: (B, C, H/2, W/2)
         maps = self.det_head(feature)
         detections = decode_detections(maps, self.config)

@@ -151,3 +151,17 @@ def test_the_bev_map_can_be_skipped_at_inference_only():
     torch.testing.assert_close(lean.jpp.ego_plan, full.jpp.ego_plan)
     with pytest.raises(ValueError, match="run_bev_seg"):
         model(batch, targets, run_bev_seg=False)
+
+
+def test_points_off_the_grid_and_beyond_the_cap_are_dropped():
+    model = InteractionNet(replace(TINY, max_points=3))
+    pts = torch.tensor(
+        [[1.0, 0.0], [30.0, 0.0], [2.0, 0.0], [3.0, 0.0], [4.0, 0.0], [5.0, 0.0], [1.0, 1.0]]
+    )  # x = 30 m is off the TINY grid (x < 24)
+    pts = torch.cat([pts, torch.zeros(7, 2)], dim=1)
+    batch_index = torch.tensor([0, 0, 0, 0, 0, 0, 1])
+    keep = model._point_subset(pts, batch_index, 2)
+    # sample 0: on-grid rows 0, 2, 3, 4, 5 -> 3 evenly spaced: 0, 3, 5; sample 1: row 6
+    assert keep.tolist() == [0, 3, 5, 6]
+    uncapped = InteractionNet(TINY)._point_subset(pts, batch_index, 2)
+    assert uncapped.tolist() == [0, 2, 3, 4, 5, 6]
