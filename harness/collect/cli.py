@@ -128,7 +128,7 @@ def _prepare(argv: list[str] | None):
     if args.ray_address and args.backend != Backend.RAY.value:
         raise InputError("--ray-address needs --backend ray")
     out = Path(args.out)
-    settings = CollectSettings(out_dir=str(out), frames_per_second=args.frames_per_second,
+    settings = CollectSettings(out_dir=str(out.resolve()), frames_per_second=args.frames_per_second,
                                horizon=args.horizon, frames_per_shard=args.frames_per_shard,
                                jpeg_quality=args.jpeg_quality, max_frames=args.max_frames)
     manifest = new_manifest(suite.name, agent_label(args.agent), args.frames_per_second,

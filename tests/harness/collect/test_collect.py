@@ -147,3 +147,27 @@ def test_whole_smoke_route(tmp_path):
     assert entry["status"] == "complete" and not entry["truncated"]
     df = pd.read_csv(out / "index.csv")
     assert entry["frames"] == len(df) > 100 and (df["future_steps"] == 20).sum() == len(df) - 20
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--suite", "nope"], "unknown suite"),
+    (["--suite", "smoke", "--frames-per-second", "3"], "does not divide"),
+    (["--suite", "smoke", "--route-ids", "99"], "unknown route id"),
+    (["--suite", "smoke", "--agent", "no_such_agent"], "unknown agent"),
+    (["--suite", "smoke", "--ray-address", "x:1"], "needs --backend ray"),
+    (["--suite", "smoke", "--horizon", "0"], "must be > 0"),
+])
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, extra, words):
+    out = tmp_path / "never"
+    with pytest.raises(SystemExit) as e:
+        main([*extra, "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and len(err) == 1 and words in err[0] and not out.exists()
+
+
+def test_out_that_is_a_file_is_refused(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(SystemExit) as e:
+        main(["--suite", "smoke", "--out", str(f)])
+    assert e.value.code == 2 and "is a file" in capsys.readouterr().err
