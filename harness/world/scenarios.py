@@ -166,7 +166,8 @@ class LaneObstacle(RouteEvent):
     """A broken-down car blocking the ego's lane (CARLA S6-like / construction).
 
     From the trigger on, a static car is placed ``distance`` m ahead of the ego as
-    soon as no car is between the ego and that spot (away from junctions). In
+    soon as no car is between the ego and that spot, and no junction is within
+    ``clear_behind`` m before or ``clear_ahead`` m after it. In
     dense traffic, the first car ahead within ``distance + 20`` m breaks down
     instead: it stops in its lane and stays until the ego has passed it. Skipped
     if neither happened by ``give_up`` m past the trigger.
@@ -180,7 +181,8 @@ class LaneObstacle(RouteEvent):
 
     DEFAULTS = {**RouteEvent.DEFAULTS, "distance": 40.0, "length": 4.6, "width": 2.0,
                 "lateral": 0.0, "give_up": 100.0, "cleanup": 25.0, "hold_from": 30.0,
-                "hold_gap": 35.0, "hold_max": 60.0}
+                "hold_gap": 30.0, "hold_max": 150.0, "clear_behind": 45.0,
+                "clear_ahead": 25.0}
 
     def start(self, world, s_ego: float) -> None:
         self._broken: int | None = None
@@ -189,9 +191,11 @@ class LaneObstacle(RouteEvent):
         self._hold_t0: float | None = None
 
     def _clear_of_junctions(self, world, s: float) -> bool:
-        half = 0.5 * float(self.params["length"]) + 15.0
-        return all(world.map.in_junction(self.frame.pose_at(s + ds)[:2]) is None
-                   for ds in (-half, -0.5 * half, 0.0, 0.5 * half, half))
+        """No junction within ``clear_behind`` m before the spot or ``clear_ahead`` m
+        after it (the oncoming queue of the junction behind would block the pass)."""
+        p = self.params
+        ds = np.arange(-float(p["clear_behind"]), float(p["clear_ahead"]) + 0.1, 2.5)
+        return all(world.map.in_junction(self.frame.pose_at(s + d)[:2]) is None for d in ds)
 
     def _hold_oncoming(self, world, s_ego: float) -> None:
         p = self.params
