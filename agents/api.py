@@ -180,6 +180,15 @@ class AutonomousAgent(abc.ABC):
         self._global_plan_world_coord: list[PlanPoint] | None = None
         self.wallclock_t0: float | None = None
 
+    @classmethod
+    def validate_setup(cls, path_to_conf_file: str | None) -> None:
+        """Check, before any route runs, that :meth:`setup` can succeed with this config
+        (e.g. that a checkpoint exists and loads); raise ``ValueError`` with one line if not.
+
+        ``ib-eval`` and ``ib-collect`` call it up front and turn the error into exit code 2.
+        The base accepts everything."""
+        return None
+
     def setup(self, path_to_conf_file: str | None) -> None:
         """Load weights and settings; set :attr:`track`. ``path_to_conf_file`` is
         ``--agent-config`` (``None`` when not given). The base does nothing."""

@@ -162,6 +162,17 @@ def _out_dir(args: argparse.Namespace, suite: Suite, label: str) -> Path:
     return out
 
 
+def _validate_agent_setup(agent: str, agent_config: str | None) -> None:
+    """The agent's own up-front check (``AutonomousAgent.validate_setup``), as bad input."""
+    check = getattr(resolve_agent(agent), "validate_setup", None)
+    if check is None:
+        return
+    try:
+        check(agent_config)
+    except ValueError as e:
+        raise InputError(f"agent {agent} cannot be set up: {e}") from None
+
+
 def _plan(argv: list[str] | None) -> _Plan:
     args = build_parser().parse_args(argv)
     try:
@@ -176,6 +187,7 @@ def _plan(argv: list[str] | None) -> _Plan:
         raise InputError(f"--agent-config {args.agent_config} does not exist")
     if args.ray_address and args.backend != Backend.RAY.value:
         raise InputError("--ray-address needs --backend ray")
+    _validate_agent_setup(agent, args.agent_config)
     label = agent_label(args.agent)
     out = _out_dir(args, suite, label)
     junit = Path(args.junit) if args.junit else None

@@ -15,6 +15,11 @@ import numpy as np
 
 _DIGITS = 6
 """Decimals kept in the JSON samples (1 micro-unit: far below any metric's resolution)."""
+MATCH_RADIUS_M = 4.0
+"""How far a prediction's first point may be from the vehicle it is matched to, m (one
+prediction step of 0.25 s at 16 m/s)."""
+_VEHICLE_CLASSES = (0, 2, 3)
+"""ActorClass VEHICLE, PARKED, BICYCLE: what an agent's vehicle predictions may refer to."""
 _EPS = 1e-6
 """Time tolerance at the ends of a track, s (:func:`metrics.extras.prediction_errors`)."""
 
@@ -52,18 +57,32 @@ class Samples:
 
     def add_predictions(self, t: float, predictions: dict[int, tuple[np.ndarray, np.ndarray]],
                         state: Any) -> None:
-        """Keep the predictions published at time ``t`` (while ``state`` is current)."""
-        new = [a for a in predictions if a not in self.tracks]
+        """Keep the predictions published at time ``t`` (while ``state`` is current).
+
+        A key that is no actor id of ``state`` nor of an earlier prediction (a
+        sensors-track agent cannot know ids and
+        publishes its own detection keys) is matched to the nearest moving or parked
+        vehicle within :data:`MATCH_RADIUS_M` of the prediction's first point; a
+        prediction with no such vehicle is dropped (it cannot be scored).
+        """
+        ids = state.actors.id
+        known = set(ids.tolist())
+        resolved: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        for key, (times, xy) in predictions.items():
+            is_id = key in known or key in self.tracks
+            actor_id = key if is_id else _nearest_vehicle(state, np.asarray(xy)[0])
+            if actor_id is not None and actor_id not in resolved:
+                resolved[actor_id] = (times, xy)
+        new = [a for a in resolved if a not in self.tracks]
         for actor_id in new:
             self.tracks[actor_id] = ([], [])
-        for actor_id, (times, xy) in predictions.items():
+        for actor_id, (times, xy) in resolved.items():
             self.predictions.append((actor_id, times, xy))
         if new:  # start their tracks at the current state
-            for i, actor_id in enumerate(state.actors.id.tolist()):
-                if actor_id in new:
-                    self.tracks[actor_id][0].append(float(state.t))
-                    self.tracks[actor_id][1].append((float(state.actors.x[i]),
-                                                     float(state.actors.y[i])))
+            for i in np.flatnonzero(np.isin(ids, new)):
+                self.tracks[int(ids[i])][0].append(float(state.t))
+                self.tracks[int(ids[i])][1].append((float(state.actors.x[i]),
+                                                    float(state.actors.y[i])))
 
     def prediction_summary(self) -> dict[str, Any]:
         """``{"ade": [...], "fde": [...], "n_incomplete": n}`` over every prediction.
@@ -105,3 +124,14 @@ class Samples:
         if self.predictions:
             out["prediction"] = self.prediction_summary()
         return out
+
+
+def _nearest_vehicle(state: Any, point: np.ndarray) -> int | None:
+    """Id of the vehicle nearest to ``point`` (2,) within :data:`MATCH_RADIUS_M`, or None."""
+    a = state.actors
+    mask = np.isin(a.cls, _VEHICLE_CLASSES)
+    if not mask.any():
+        return None
+    d = np.hypot(a.x[mask] - point[0], a.y[mask] - point[1])
+    k = int(np.argmin(d))
+    return int(a.id[mask][k]) if d[k] <= MATCH_RADIUS_M else None

@@ -56,6 +56,14 @@ def test_unknown_agent_lists_the_names(capsys, files):
     assert "unknown agent 'expret'; valid names: expert, rule-based, interactionnet" in err
 
 
+def test_missing_or_corrupt_checkpoint_is_bad_input(capsys, files):
+    out = files["tmp"] / "run"
+    err = _fails(["--routes", files["routes"], "--agent", "interactionnet",
+                  "--agent-config", str(files["routes"]), "--out", str(out)], capsys)
+    assert "agent interactionnet cannot be set up:" in err
+    assert not out.exists()
+
+
 def test_malformed_route_file_names_file_route_and_field(capsys, files):
     bad = json.loads(json.dumps(ROUTES))
     bad["routes"][0]["daytime"] = "Midnight"

@@ -56,3 +56,20 @@ def test_prediction_summary_equals_metrics_scoring():
     assert got["ade"] == pytest.approx(expected["ade"], abs=2e-6)
     assert got["fde"] == pytest.approx(expected["fde"], abs=2e-6)
     assert len(got["ade"]) + got["n_incomplete"] == len(published)
+
+
+def test_detection_keys_of_a_sensors_agent_are_matched_to_the_nearest_vehicle():
+    s = Samples()
+    st = _state(0.0, {7: (10.0, 0.0), 9: (30.0, 0.0)})
+    s.add_state(st)
+    horizon = np.array([0.5, 1.0])
+    preds = {-1: (horizon, np.array([[11.0, 0.5], [12.0, 0.5]])),   # 1.1 m from vehicle 7
+             -2: (horizon, np.array([[50.0, 0.0], [51.0, 0.0]]))}   # 20 m from anything
+    s.add_predictions(0.0, preds, st)
+    assert [p[0] for p in s.predictions] == [7]
+    assert set(s.tracks) == {7}
+    for k in range(1, 25):
+        s.add_state(_state(0.05 * k, {7: (10.0 + 2.0 * 0.05 * k, 0.0), 9: (30.0, 0.0)}))
+    got = s.prediction_summary()
+    # vehicle 7 is at x = 11 and 12 at t = 0.5 and 1.0: the error is the 0.5 m lateral offset
+    assert got["ade"] == [pytest.approx(0.5)] and got["fde"] == [pytest.approx(0.5)]
