@@ -19,45 +19,16 @@ from __future__ import annotations
 
 import enum
 import math
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from agents.controllers import LAV_SPEED, LAV_TURN, PIDController, PIDGains
 from harness.world.control import VehicleControl
 
 from .config import DetClass
 from .heads import Detections
 from .records import InteractionNetOutput
-
-
-@dataclass(frozen=True)
-class PIDGains:
-    """Windowed PID gains: ``kp e + ki mean(last n e) + kd (e - e_prev)`` (agents spec A5)."""
-
-    kp: float
-    ki: float
-    kd: float
-    n: int
-
-
-# Source: LAV v2 team_code_v2/config.yaml (agents spec A2.7); the paper gives no gains.
-LAV_TURN = PIDGains(0.8, 0.5, 0.2, 40)
-LAV_SPEED = PIDGains(5.0, 0.5, 1.0, 40)
-
-
-class WindowedPID:
-    """The PID of LAV / TransFuser: integral = mean of the last ``n`` errors, no dt."""
-
-    def __init__(self, gains: PIDGains) -> None:
-        self.gains = gains
-        self.window: deque[float] = deque([0.0] * gains.n, maxlen=gains.n)
-
-    def step(self, error: float) -> float:
-        """Push ``error``; return the output."""
-        self.window.append(float(error))
-        g = self.gains
-        return g.kp * error + g.ki * float(np.mean(self.window)) + g.kd * (error - self.window[-2])
 
 
 @dataclass(frozen=True)
@@ -253,8 +224,8 @@ class CollisionAwareController:
 
     def __init__(self, config: ControllerConfig = ControllerConfig()) -> None:
         self.config = config
-        self.turn = WindowedPID(config.turn)
-        self.speed = WindowedPID(config.speed)
+        self.turn = PIDController(config.turn)
+        self.speed = PIDController(config.speed)
 
     def check_collision(self, inp: PlanForControl) -> tuple[int, int]:
         """(other index, step) of the first predicted box overlap, or (-1, -1)."""
