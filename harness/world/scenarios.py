@@ -166,8 +166,9 @@ class LaneObstacle(RouteEvent):
     """A broken-down car blocking the ego's lane (CARLA S6-like / construction).
 
     From the trigger on, a static car is placed ``distance`` m ahead of the ego as
-    soon as no car is between the ego and that spot, and no junction is within
-    ``clear_behind`` m before or ``clear_ahead`` m after it. In
+    soon as no car is between the ego and that spot, no junction is within
+    ``clear_behind`` m before or ``clear_ahead`` m after it, and oncoming traffic
+    beside it flows (no queue the ego could never pass). In
     dense traffic, the first car ahead within ``distance + 20`` m breaks down
     instead: it stops in its lane and stays until the ego has passed it. Skipped
     if neither happened by ``give_up`` m past the trigger.
@@ -189,6 +190,13 @@ class LaneObstacle(RouteEvent):
         self._placed = False
         self._held: set[int] = set()
         self._hold_t0: float | None = None
+
+    def _oncoming_flows(self, world, s: float) -> bool:
+        """No stopped or crawling (< 2 m/s) oncoming car beside the spot (from 15 m
+        before to 40 m after it): a queue there would not let the ego pass."""
+        w = float(world.map.lane(self.frame.lane_at(s)).width_at(0.0))
+        cars = oncoming_cars(world, self.frame, s - 15.0, s + 40.0, 0.5 * w, 2.5 * w)
+        return all(car.speed >= 2.0 for car in cars)
 
     def _clear_of_junctions(self, world, s: float) -> bool:
         """No junction within ``clear_behind`` m before the spot or ``clear_ahead`` m
@@ -237,14 +245,15 @@ class LaneObstacle(RouteEvent):
             return
         s = s_ego + float(p["distance"])
         if cars_along(world, fr, s_ego + 3.0, s + 0.5 * float(p["length"]) + 6.0) == 0:
-            if self._clear_of_junctions(world, s):
+            if self._clear_of_junctions(world, s) and self._oncoming_flows(world, s):
                 x, y = fr.point_beside(s, float(p["lateral"]))
                 self.actor_ids.append(world.spawn_static_obstacle(
                     x, y, fr.pose_at(s)[2], float(p["length"]), float(p["width"])))
                 self.event_s, self._placed = s, True
             return
         ahead = first_car_ahead(world, fr, s_ego + 15.0, s + 20.0)
-        if ahead is None or not self._clear_of_junctions(world, ahead[1]):
+        if ahead is None or not self._clear_of_junctions(world, ahead[1]) or \
+                not self._oncoming_flows(world, ahead[1]):
             return
         car, s_car = ahead
         if car.scripted:
