@@ -109,3 +109,19 @@ def test_stop_sign_served_after_standstill():
     for k in range(1, 30):
         _, plan = _plan(EXPERT, hazard=hz, speed=0.0, planner=p, t=0.05 * k)
     assert 9 in p.served_stops and plan.reason is Reason.CRUISE
+
+
+def test_crossing_pedestrian_stops_the_front_before_its_path():
+    # A pedestrian at x = 24 walking up to the route at 1.5 m/s from 4 m to its right;
+    # the ego (x = 10, 6 m/s) would meet it within 2 s. The stop must keep the
+    # ego's front a pedestrian gap short of x = 24 - 0.25 (the walker's path).
+    rows = [(3, 1, 24.0, -4.0, math.pi / 2, 1.5)]
+    a = np.array(rows, float)
+    objs = _objs(rows)
+    objs.length, objs.width = np.full(1, 0.5), np.full(1, 0.5)
+    p = Planner(EXPERT)
+    p.reset(_route())
+    plan = p.plan(Scene(0.0, EgoPose(10.0, 0.0, 0.0, 6.0), objs, None, 8.0))
+    assert plan.reason is Reason.FORECAST and plan.actor_id == 3 and a.shape == (1, 6)
+    front_stop = 10.0 + plan.stop_distance + 2.45
+    assert front_stop <= 24.0 - 0.25 - EXPERT.pedestrian_gap + 1.0
