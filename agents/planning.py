@@ -115,6 +115,7 @@ class Planner:
         self._creep_until = -math.inf
         self.detour = DetourPlanner(self.config, self.geometry)
         self.offset: LateralOffset | None = None
+        self._blocker: int | None = None
 
     # ------------------------------------------------------------------ main
     def plan(self, scene: Scene) -> Plan:
@@ -125,7 +126,8 @@ class Planner:
         s_ego = self.tracker.update(np.array([ego.x, ego.y]))
         wide = self.history.update(scene, c.detour_scan_radius)
         near = wide.within(ego.x, ego.y, c.detection_radius)
-        self.offset = self.detour.update(scene, s_ego, wide, self.offset)
+        if self.offset is not None or self._blocked_by_static(wide):
+            self.offset = self.detour.update(scene, s_ego, wide, self.offset)
         cons = _Constraints()
         v_free = self._free_speed(scene, s_ego, cons)
         self._hazard(scene, s_ego, cons)
@@ -145,8 +147,21 @@ class Planner:
         remaining = g.length - s_ego
         cons.add_stop(remaining + 1.0, 0.0, c.comfort_decel, Reason.ROUTE_END)
         aim = self._aim(s_ego, ego.speed)
+        self._blocker = cons.actor if cons.reason is Reason.OBSTACLE else None
         return Plan(float(max(cons.speed, 0.0)), aim, cons.reason, s_ego, cons.distance,
                     cons.actor)
+
+    def _blocked_by_static(self, actors) -> bool:
+        """Whether last tick's binding obstacle is a static one (worth a detour)."""
+        if self._blocker is None:
+            return False
+        k = np.flatnonzero(actors.id == self._blocker)
+        if not len(k):
+            return False
+        i = int(k[0])
+        return bool(actors.cls[i] == ActorClass.PARKED
+                    or (actors.still_for[i] >= self.config.detour_still_time
+                        and actors.cls[i] != ActorClass.PEDESTRIAN))
 
     # ------------------------------------------------------------ pieces
     def _free_speed(self, scene: Scene, s_ego: float, cons: _Constraints) -> float:
