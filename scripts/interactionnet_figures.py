@@ -18,8 +18,8 @@ and what the model produced, and writes into ``--out``:
   the BEV with the ego, the other vehicles, the planned trajectory and the predicted ones.
 
 Which tick: ``--at-seconds S`` takes the first model tick at or after S s of simulation
-time; without it, the first model tick after ``--min-seconds`` at which a true vehicle
-lies in the ego crop and the model predicts at least one vehicle.
+time; without it, the first model tick after ``--min-seconds`` at which a moving true
+vehicle (>= 1 m/s) lies in the ego crop and the model predicts at least one vehicle.
 
     .venv/bin/python scripts/interactionnet_figures.py [--checkpoint PT] [--at-seconds S]
 
@@ -71,6 +71,8 @@ DEFAULT_OUT = REPO / "docs" / "img" / "interactionnet"
 FIG4_NAME, FIG5_NAME = "fig4_attention.png", "fig5_views.png"
 TOP_TOKENS = 3
 """Tokens marked with a red dashed box on the segmentation (paper: "regions with high scores")."""
+MOVING_MPS = 1.0
+"""Automatic tick: a true vehicle at least this fast (m/s) must be in the ego crop."""
 _VEHICLES = (int(ActorClass.VEHICLE), int(ActorClass.PARKED), int(ActorClass.BICYCLE))
 
 
@@ -86,7 +88,7 @@ class FigureOptions:
         checkpoint: the agent's ``.pt`` checkpoint (or its JSON agent config).
         suite: a shipped suite name. route_id: the route's id in that suite.
         at_seconds: the figure tick, simulation s (first model tick at or after it);
-            None picks the first tick with a vehicle in the ego crop (module docstring).
+            None picks the first tick with a moving vehicle in the ego crop (module doc).
         min_seconds: automatic choice: not before this time, s.
         max_seconds: give up after this much simulation time, s.
         out: output folder of the two PNGs.
@@ -170,10 +172,12 @@ def crop_extent(config: InteractionNetConfig) -> tuple[float, float, float]:
             config.crop_size_m / 2)
 
 
-def vehicles_in_crop(state: WorldState, config: InteractionNetConfig) -> int:
-    """How many true vehicles (moving, parked, bicycles) have their centre in the ego crop."""
+def vehicles_in_crop(state: WorldState, config: InteractionNetConfig,
+                     min_speed: float = 0.0) -> int:
+    """How many true vehicles (cars, parked cars, bicycles) at ``min_speed`` m/s or faster
+    have their centre in the ego crop."""
     a, e = state.actors, state.ego
-    k = np.isin(a.cls, _VEHICLES)
+    k = np.isin(a.cls, _VEHICLES) & (a.speed >= min_speed)
     fr = world_to_ego_xy(np.stack([a.x[k], a.y[k]], -1), np.array([e.x, e.y, e.yaw]))
     rear, front, half = crop_extent(config)
     return int(np.sum((fr[:, 0] >= rear) & (fr[:, 0] < front) & (np.abs(fr[:, 1]) < half)))
@@ -184,7 +188,7 @@ def _wanted(opts: FigureOptions, state: WorldState, out: InteractionNetOutput,
     if opts.at_seconds is not None:
         return state.t >= opts.at_seconds - 1e-9
     return (state.t >= opts.min_seconds and int(out.jpp.others_valid.sum()) > 0
-            and vehicles_in_crop(state, config) > 0)
+            and vehicles_in_crop(state, config, MOVING_MPS) > 0)
 
 
 def drive(opts: FigureOptions) -> tuple[Capture, InteractionNetConfig, dict[str, Any]]:
@@ -231,7 +235,7 @@ def drive(opts: FigureOptions) -> tuple[Capture, InteractionNetConfig, dict[str,
     finally:
         agent.destroy()
     what = (f"no model tick at or after {opts.at_seconds:g} s" if opts.at_seconds is not None
-            else "no model tick with a vehicle in the ego crop")
+            else "no model tick with a moving vehicle in the ego crop")
     raise FigureError(f"{where}: {what} within --max-seconds {opts.max_seconds:g}; pass "
                       "--at-seconds or a larger --max-seconds")
 
@@ -396,7 +400,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--suite", default="smoke", help="shipped suite (default smoke)")
     p.add_argument("--route-id", default="0", help="route id in the suite (default 0)")
     p.add_argument("--at-seconds", type=float, default=None,
-                   help="figure tick, s (default: first tick with a vehicle in the ego crop)")
+                   help="figure tick, s (default: a moving vehicle in the ego crop)")
     p.add_argument("--min-seconds", type=float, default=2.0,
                    help="automatic tick: not before this time, s (default 2)")
     p.add_argument("--max-seconds", type=float, default=60.0,
@@ -423,7 +427,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     cap = res.capture
     print(f"{PROG}: t={cap.state.t:.2f} s, {int(cap.output.jpp.others_valid.sum())} predicted "
-          f"vehicles, {vehicles_in_crop(cap.state, res.config)} true vehicles in the ego crop; "
+          f"vehicles, {vehicles_in_crop(cap.state, res.config)} true vehicles "
+          f"({vehicles_in_crop(cap.state, res.config, MOVING_MPS)} moving) in the ego crop; "
           f"attention sum {res.attention.sum():.3f}, max {res.attention.max():.3f}")
     print(f"{PROG}: checkpoint {opts.checkpoint}: {res.checkpoint_meta}")
     for path in res.paths:

@@ -39,13 +39,24 @@ def _one_thread():
     torch.set_num_threads(threads)
 
 
-@pytest.fixture
-def tiny_ckpt(tmp_path):
-    path = tmp_path / "tiny.pt"
+@pytest.fixture(scope="module")
+def tiny_ckpt(tmp_path_factory):
+    path = tmp_path_factory.mktemp("ckpt") / "tiny.pt"
+    torch.manual_seed(0)
     model = InteractionNet(TINY)
     ckpt.save(path, {"config": ckpt.config_to_dict(TINY), "model": model.state_dict(),
                      "stage": "joint", "epoch": 1})
     return path
+
+
+@pytest.fixture(scope="module")
+def result(tiny_ckpt, tmp_path_factory):
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    out = tmp_path_factory.mktemp("figs")
+    yield figs.make_figures(figs.FigureOptions(checkpoint=str(tiny_ckpt), at_seconds=0.0,
+                                               max_seconds=1.0, out=out))
+    torch.set_num_threads(threads)
 
 
 def test_main_writes_both_figures(tiny_ckpt, tmp_path, capsys):
@@ -62,9 +73,8 @@ def test_main_writes_both_figures(tiny_ckpt, tmp_path, capsys):
     assert "t=0.10 s" in text and "attention sum 36.000" in text and "'stage': 'joint'" in text
 
 
-def test_attention_map_is_the_first_layer_summed_over_queries(tiny_ckpt, tmp_path):
-    res = figs.make_figures(figs.FigureOptions(checkpoint=str(tiny_ckpt), at_seconds=0.0,
-                                               max_seconds=1.0, out=tmp_path / "o"))
+def test_attention_map_is_the_first_layer_summed_over_queries(tiny_ckpt, result):
+    res = result
     assert res.capture.state.t == 0.0 and res.attention.shape == (6, 6)
     # The same input through a fresh model; catch the ego crop entering the local transformer.
     model, _ = ckpt.load_model(tiny_ckpt)
@@ -83,6 +93,27 @@ def test_attention_map_is_the_first_layer_summed_over_queries(tiny_ckpt, tmp_pat
     np.testing.assert_allclose(res.attention, expected, atol=1e-5)
     assert res.attention.sum() == pytest.approx(36.0, abs=1e-4)
     assert res.attention.min() > 0.0
+
+
+def test_vehicles_in_crop_by_hand(result):
+    from harness.world.state import ActorClass, ActorTable
+
+    # Ego at the origin facing world +y (north): forward = +y, right = +x. TINY's crop spans
+    # forward -3 .. 21 m and right -12 .. 12 m.
+    state = result.capture.state
+    ego = replace(state.ego, x=0.0, y=0.0, yaw=np.pi / 2)
+    xy = [(5.0, 10.0), (-13.0, 0.0), (0.0, -4.0), (0.0, 20.9), (1.0, 1.0), (-2.0, 3.0)]
+    cls = [ActorClass.VEHICLE, ActorClass.VEHICLE, ActorClass.VEHICLE, ActorClass.BICYCLE,
+           ActorClass.PEDESTRIAN, ActorClass.PARKED]
+    speed = np.array([5.0, 5.0, 5.0, 3.0, 1.5, 0.0])
+    n = len(xy)
+    x, y = np.array(xy).T
+    actors = ActorTable(np.arange(1, n + 1), np.array([int(c) for c in cls], np.int8), x, y,
+                        np.zeros(n), np.zeros(n), speed, np.zeros(n), np.zeros(n),
+                        np.full(n, 4.5), np.full(n, 2.0), np.full(n, 1.5))
+    crafted = replace(state, ego=ego, actors=actors)
+    assert figs.vehicles_in_crop(crafted, TINY) == 3  # (5, 10), (0, 20.9) and the parked car
+    assert figs.vehicles_in_crop(crafted, TINY, figs.MOVING_MPS) == 2
 
 
 def test_crop_panel_geometry():
