@@ -163,8 +163,11 @@ class DetourPlanner:
         x, y, yaw = path_poses(g, s_path, off)
         xl, yl, yawl = g.pose_at(s_lane)
         xl, yl = xl - off.offset * np.sin(yawl), yl + off.offset * np.cos(yawl)
-        sweep = boxes(np.concatenate([x, xl]), np.concatenate([y, yl]),
-                      np.concatenate([yaw, yawl]), 1.2,
+        # Our own lane behind too: a car there may pull out as we do.
+        s_own = np.arange(s_ego - back, s_ego - 0.5 * ego.length - 1.0, 1.0)
+        xo, yo, yawo = g.pose_at(s_own)
+        sweep = boxes(np.concatenate([x, xl, xo]), np.concatenate([y, yl, yo]),
+                      np.concatenate([yaw, yawl, yawo]), 1.2,
                       ego.width + 2 * c.corridor_margin)  # (K, 5)
         a = actors.take(others)
         n_path = len(s_path)

@@ -54,8 +54,8 @@ class PlannerConfig:
         detour_ramp_gain, detour_ramp_min, detour_ramp_max: ramp length of the
             sideways shift ``clip(gain v + 6, 8, max)``; no detour if less than
             ``min`` is left.
-        detour_free_behind: a same-direction target lane must be free this far
-            behind the ego.
+        detour_free_behind: a same-direction target lane (and, for moving cars,
+            the ego's own lane) must be free this far behind the ego.
         detour_free_opposite: an opposite target lane must be free this far
             beyond the end of the detour (rule-based: no forecast).
         detour_scan_radius: actors this close are checked before a detour.
@@ -102,7 +102,7 @@ class PlannerConfig:
     detour_ramp_gain: float = 2.0
     detour_ramp_min: float = 5.0
     detour_ramp_max: float = 16.0
-    detour_free_behind: float = 20.0
+    detour_free_behind: float = 40.0
     detour_free_opposite: float = 40.0
     detour_scan_radius: float = 100.0
     static_gap: float = 5.0

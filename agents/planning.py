@@ -116,6 +116,7 @@ class Planner:
         self.detour = DetourPlanner(self.config, self.geometry)
         self.offset: LateralOffset | None = None
         self._blocker: int | None = None
+        self._from_behind: set[int] = set()
 
     # ------------------------------------------------------------------ main
     def plan(self, scene: Scene) -> Plan:
@@ -142,6 +143,12 @@ class Planner:
             v_plan = v_free if math.isfinite(static_stop) else min(v_free, cons.speed)
             self._forecast(scene, s_ego, near, v_plan, static_stop, cons)
             self._update_creep(scene, forecast_binding=cons.speed < before)
+            if self._merging(s_ego) and self.conflict is not None and \
+                    self.conflict[0] in self._from_behind:
+                # A car coming up behind on the lane we pull into: give the pull-out
+                # up (back to our lane, behind the obstacle) rather than brake in its way.
+                self.offset = None
+                self.detour.obstacle_ids = set()
         elif in_creep:
             cons.add_speed(c.creep_speed, cons.reason)
         remaining = g.length - s_ego
@@ -150,6 +157,12 @@ class Planner:
         self._blocker = cons.actor if cons.reason is Reason.OBSTACLE else None
         return Plan(float(max(cons.speed, 0.0)), aim, cons.reason, s_ego, cons.distance,
                     cons.actor)
+
+    def _merging(self, s_ego: float) -> bool:
+        """Whether the ego is pulling out onto a detour (less than half way over)."""
+        off = self.offset
+        return off is not None and s_ego < off.s1 and abs(float(off.at(s_ego))) < 0.5 * abs(
+            off.offset)
 
     def _blocked_by_static(self, actors) -> bool:
         """Whether last tick's binding obstacle is a static one (worth a detour)."""
@@ -256,7 +269,11 @@ class Planner:
         cy, sy = math.cos(ego.yaw), math.sin(ego.yaw)
         rel_x = (actors.x - ego.x) * cy + (actors.y - ego.y) * sy
         same_dir = np.cos(actors.yaw - ego.yaw) > 0.5
-        keep = ~((rel_x < -0.5 * ego.length) & same_dir) & (actors.cls != ActorClass.PARKED)
+        behind = (rel_x < -0.5 * ego.length) & same_dir
+        self._from_behind = set(int(i) for i in actors.id[behind])
+        keep = (actors.cls != ActorClass.PARKED)
+        if not self._merging(s_ego):
+            keep &= ~behind
         keep &= ~((actors.speed < 0.05) & (actors.cls != ActorClass.PEDESTRIAN))
         # Only actors that can reach the ego's rollout within the horizon.
         horizon_max = max(c.horizon_junction, c.horizon_road)

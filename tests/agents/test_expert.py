@@ -195,3 +195,19 @@ def test_cost_per_tick_is_small(world_kit):
         a.run_step({"privileged": (i, view)}, 0.05 * (i + 1))
     per_tick = (time.perf_counter() - t0) / 50
     assert per_tick < 0.01  # budget: a few ms per tick
+
+
+def test_lane_change_detour_waits_for_a_car_coming_up_behind(world_kit):
+    k = world_kit
+    obstacle = k.actor(1, k.ActorClass.PARKED, 60.0, 0.0, 0.0, 0.0)
+    # a fast car on the free same-direction lane, starting behind the ego
+    fast = k.actor(2, k.ActorClass.VEHICLE, -60.0, 3.5, 0.0, 12.0)
+    w = k.ScriptedWorld(k.straight(), actors=[obstacle, fast])
+    w.run(_agent(k.TwoLaneMap(opposite=False)), 30.0)
+    log = _log(w)
+    assert w.collisions == []
+    on_left = log[log[:, 3] > 1.0]
+    assert len(on_left) and log[-1, 1] > 120.0  # it did pass the obstacle
+    # ... only once the fast car was ahead of it
+    car_x = -60.0 + 12.0 * on_left[:, 0]
+    assert (car_x - 2.4 > on_left[:, 1] + 2.45).all()
