@@ -1,15 +1,17 @@
 """Local detours around static obstacles in the ego's lane (lane_obstacle).
 
 When the route corridor ahead is blocked by a static obstacle (a parked or
-broken-down car, or an actor that has not moved for ``still_time`` s) away
-from junctions and signals, the planner shifts its path sideways by one lane
-width onto the neighbouring lane: first a same-direction lane, else the
+broken-down car, or an actor that has not moved for ``detour_still_time`` s)
+away from junctions and signals, the planner shifts its path sideways by one
+lane width onto the neighbouring lane: first a same-direction lane, else the
 opposite-direction lane. A side is taken only if the map says the shifted path
-is on a driving lane for its whole length and the shifted corridor is free:
-no actor in it now and, for the forecasting expert, no moving actor predicted
-(constant velocity) to enter it before the ego is back in its lane. The
-rule-based agent looks only at current positions, with a longer free stretch
-beyond the obstacle on an opposite lane.
+is on a driving lane for its whole length and it is free: no standing actor on
+the shifted path, and for the forecasting expert no moving actor (constant
+velocity) within a ``detour_time_gap`` of the ego's own rollout along the
+detour at any time until it is back. The rule-based agent looks at current
+positions only and wants the whole stretch clear (the target lane from
+``detour_free_behind`` m behind the ego to ``detour_free_opposite`` m beyond the
+detour on an opposite lane, and the ego's own lane behind).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import math
 import numpy as np
 
 from agents.forecast import boxes, boxes_overlap
+from agents.rollout import speed_rollout
 from agents.route_geometry import LateralOffset, RouteGeometry, path_poses
 from harness.world.layout import RoadOption
 from harness.world.state import ActorClass
@@ -185,10 +188,23 @@ class DetourPlanner:
         if not moving.any():
             return True
         a = a.take(np.flatnonzero(moving))
+        if not c.use_forecast:  # rule-based: the whole stretch must be clear now
+            fb = boxes(a.x, a.y, a.yaw, a.length, a.width)  # (N, 5)
+            return not bool(boxes_overlap(fb[:, None, :], sweep[None]).any())
+        # Expert: where the ego will be on its detour (accelerating to the detour
+        # speed) against where each moving actor will be (constant velocity), with a
+        # time gap ahead of the actor, at the same times.
         t_pass = (off.s3 - s_ego) / max(c.detour_speed, 1.0) + 2.0
-        times = np.linspace(0.0, t_pass, 12) if c.use_forecast else np.array([0.0])
-        px = a.x[:, None] + (a.speed * np.cos(a.yaw))[:, None] * times[None]  # (N, T)
-        py = a.y[:, None] + (a.speed * np.sin(a.yaw))[:, None] * times[None]
-        fb = boxes(px, py, a.yaw[:, None], a.length[:, None], a.width[:, None])  # (N, T, 5)
-        hit = boxes_overlap(fb[:, :, None, :], sweep[None, None])  # (N, T, K)
-        return not bool(hit.any())
+        steps = 16
+        dt = t_pass / steps
+        times = dt * np.arange(0, steps + 1)
+        s_roll = np.concatenate([[0.0], speed_rollout(ego.speed, c.detour_speed, c.accel,
+                                                      c.comfort_decel, dt, steps)])
+        ex, ey, eyaw = path_poses(g, s_ego + s_roll, off)
+        eb = boxes(ex, ey, eyaw, ego.length + 2.0, ego.width + 2 * c.corridor_margin)  # (T, 5)
+        lead = c.detour_time_gap * a.speed  # m of free road kept ahead of each actor
+        cx, cy = np.cos(a.yaw), np.sin(a.yaw)
+        px = a.x[:, None] + (a.speed * cx)[:, None] * times[None] + (0.5 * lead * cx)[:, None]
+        py = a.y[:, None] + (a.speed * cy)[:, None] * times[None] + (0.5 * lead * cy)[:, None]
+        fb = boxes(px, py, a.yaw[:, None], (a.length + lead)[:, None], a.width[:, None])
+        return not bool(boxes_overlap(eb[None], fb).any())  # (N, T)

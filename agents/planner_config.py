@@ -59,6 +59,8 @@ class PlannerConfig:
         detour_free_opposite: an opposite target lane must be free this far
             beyond the end of the detour (rule-based: no forecast).
         detour_scan_radius: actors this close are checked before a detour.
+        detour_time_gap: the expert pulls out only if every moving actor keeps this
+            time gap (s, at its speed) ahead of it to the ego along the detour.
         static_gap: standstill gap before a static obstacle (room to pull out).
     """
 
@@ -105,6 +107,7 @@ class PlannerConfig:
     detour_free_behind: float = 40.0
     detour_free_opposite: float = 40.0
     detour_scan_radius: float = 100.0
+    detour_time_gap: float = 1.5
     static_gap: float = 5.0
 
 

@@ -28,6 +28,7 @@ import numpy as np
 from agents.detour import DetourPlanner
 from agents.forecast import boxes, boxes_overlap, curvature_from_yaw_rate, forecast_bicycle
 from agents.planner_config import EXPERT, RULE_BASED, PlannerConfig
+from agents.rollout import speed_rollout
 from agents.route_geometry import LateralOffset, RouteGeometry, RouteTracker, path_poses
 from agents.scene import ActorHistory, HazardKind, Scene
 from harness.world.layout import LightState, RoadOption
@@ -362,18 +363,6 @@ class Planner:
         look = min(max(c.aim_base + c.aim_gain * speed, c.aim_base), c.aim_max)
         x, y, _ = path_poses(self.geometry, np.array([s_ego + look]), self.offset)
         return np.array([float(x[0]), float(y[0])])
-
-
-def speed_rollout(v0: float, v_target: float, accel: float, decel: float, dt: float,
-                  steps: int) -> np.ndarray:
-    """Distance travelled, (steps,) m at ``dt, 2 dt, ...``, when the speed moves
-    from ``v0`` to ``v_target`` at ``accel`` (speeding up) or ``decel`` (slowing
-    down), then holds."""
-    t = dt * np.arange(1, steps + 1)
-    rate = accel if v_target >= v0 else -decel
-    t_ch = abs(v_target - v0) / max(abs(rate), 1e-9)
-    tc = np.minimum(t, t_ch)
-    return v0 * tc + 0.5 * rate * tc**2 + v_target * (t - tc)
 
 
 __all__ = ["EXPERT", "RULE_BASED", "Plan", "Planner", "PlannerConfig", "Reason",

@@ -211,3 +211,17 @@ def test_lane_change_detour_waits_for_a_car_coming_up_behind(world_kit):
     # ... only once the fast car was ahead of it
     car_x = -60.0 + 12.0 * on_left[:, 0]
     assert (car_x - 2.4 > on_left[:, 1] + 2.45).all()
+
+
+def test_pulls_out_into_a_gap_in_flowing_traffic(world_kit):
+    k = world_kit
+    obstacle = k.actor(1, k.ActorClass.PARKED, 60.0, 0.0, 0.0, 0.0)
+    # cars every 80 m at 10 m/s on the same-direction lane: always one within 8 s
+    # of the detour stretch, but gaps of 8 s between them
+    flow = [k.actor(10 + i, k.ActorClass.VEHICLE, -400.0 + 80.0 * i, 3.5, 0.0, 10.0)
+            for i in range(12)]
+    w = k.ScriptedWorld(k.straight(), actors=[obstacle, *flow])
+    w.run(_agent(k.TwoLaneMap(opposite=False)), 25.0)
+    log = _log(w)
+    assert w.collisions == []
+    assert log[-1, 1] > 100.0  # got past the obstacle in a gap, long before the flow ended

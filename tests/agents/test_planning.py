@@ -6,7 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from agents.planning import EXPERT, RULE_BASED, Planner, Reason, speed_rollout
+from agents.planning import EXPERT, RULE_BASED, Planner, Reason
 from agents.scene import EgoPose, Hazard, HazardKind, Scene
 from harness.world.layout import DenseRoute, LightState, RoadOption
 
@@ -35,16 +35,6 @@ def _plan(config, rows=(), hazard=None, speed=8.0, x=10.0, route=None, t=0.0, pl
         p.reset(route or _route())
     scene = Scene(t, EgoPose(x, 0.0, 0.0, speed), _objs(list(rows)), hazard, 8.0)
     return p, p.plan(scene)
-
-
-def test_speed_rollout_analytic():
-    s = speed_rollout(2.0, 6.0, 2.0, 3.0, 0.5, 8)
-    t = 0.5 * np.arange(1, 9)
-    # accelerate for 2 s (s = 2t + t^2), then 6 m/s
-    want = np.where(t <= 2.0, 2 * t + t**2, 8.0 + 6.0 * (t - 2.0))
-    np.testing.assert_allclose(s, want)
-    s = speed_rollout(6.0, 0.0, 2.0, 3.0, 1.0, 4)  # stops after 2 s at 6 m
-    np.testing.assert_allclose(s, [4.5, 6.0, 6.0, 6.0])
 
 
 def test_free_road_cruises_at_the_limit():
