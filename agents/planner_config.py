@@ -108,7 +108,7 @@ class PlannerConfig:
     detour_free_opposite: float = 40.0
     detour_scan_radius: float = 100.0
     detour_time_gap: float = 1.5
-    static_gap: float = 5.0
+    static_gap: float = 6.0
 
 
 EXPERT = PlannerConfig()

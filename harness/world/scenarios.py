@@ -170,7 +170,8 @@ class LaneObstacle(RouteEvent):
     ``clear_behind`` m before or ``clear_ahead`` m after it, and oncoming traffic
     beside it flows (no queue the ego could never pass). In
     dense traffic, the first car ahead within ``distance + 20`` m breaks down
-    instead: it stops in its lane and stays until the ego has passed it. Skipped
+    instead (one at least 28 m ahead, so that the ego stops with room to pull out):
+    it stops in its lane and stays until the ego has passed it. Skipped
     if neither happened by ``give_up`` m past the trigger.
 
     While the ego is within ``hold_from`` m behind the obstacle, oncoming cars
@@ -251,7 +252,8 @@ class LaneObstacle(RouteEvent):
                     x, y, fr.pose_at(s)[2], float(p["length"]), float(p["width"])))
                 self.event_s, self._placed = s, True
             return
-        ahead = first_car_ahead(world, fr, s_ego + 15.0, s + 20.0)
+        # far enough ahead that the ego stops well behind it, with room to pull out
+        ahead = first_car_ahead(world, fr, s_ego + 28.0, s + 20.0)
         if ahead is None or not self._clear_of_junctions(world, ahead[1]) or \
                 not self._oncoming_flows(world, ahead[1]):
             return

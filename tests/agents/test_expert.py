@@ -144,7 +144,7 @@ def test_follows_a_braking_leader_without_collision(world_kit):
     w.run(_agent(), 20.0)
     assert w.collisions == []
     gap = pose(20.0)[0] - 2.4 - (w.ego.x + 2.45)
-    assert w.ego.speed == 0.0 and 1.5 < gap < 6.0
+    assert w.ego.speed == 0.0 and 1.5 < gap < 7.5
 
 
 def test_detours_around_lane_obstacle_onto_free_opposite_lane(world_kit):

@@ -248,7 +248,7 @@ def test_lane_obstacle_in_traffic_breaks_down_the_car_ahead():
         w.signals.force_light(tl.id, LightState.GREEN)
     d = Driver(w, speed=8.0)
     d.run(40.0, until=lambda w: d.s >= 125.0)
-    car = _background_car_ahead(w, d.frame, d.s + 25.0, 6.0)
+    car = _background_car_ahead(w, d.frame, d.s + 32.0, 6.0)
     d.run(10.0, until=lambda w: getattr(ev, "_broken", None) is not None)
     assert ev._broken == car.id and ev.actor_ids == []
     d.stop_s = d.s + 5.0
