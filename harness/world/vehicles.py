@@ -28,25 +28,10 @@ from highway_env.vehicle.behavior import IDMVehicle
 from harness.world.config import DriverParams
 from harness.world.junctions import LaneGraph, LaneInfo, Request, StopKind, curve_speed
 from harness.world.layout import LaneIndex, LightState
-from harness.world.occupancy import Occupant, TickContext, follower_along
+from harness.world.mobil import choose_lane, idm_accel
+from harness.world.occupancy import Occupant, TickContext
 
 _INF = math.inf
-
-
-def idm_accel(p: DriverParams, v: float, v0: float, gap: float = _INF,
-              dv: float = 0.0, s0: float | None = None) -> float:
-    """IDM acceleration (m/s^2) at speed ``v`` with desired speed ``v0``, bumper gap
-    ``gap`` (m) to a leader approached at ``dv = v - v_leader`` (m/s)."""
-    if v0 > 0:
-        a = p.comfort_acc_max * (1.0 - (max(v, 0.0) / v0) ** p.delta)
-    else:
-        a = -p.max_decel if v > 0 else 0.0
-    if gap < _INF:
-        root_ab = 2.0 * math.sqrt(p.comfort_acc_max * p.comfort_decel)
-        s_star = (p.jam_distance if s0 is None else s0) + max(
-            0.0, v * p.time_headway + v * dv / root_ab)
-        a -= p.comfort_acc_max * (s_star / max(gap, 0.05)) ** 2
-    return a
 
 
 class BackgroundVehicle(IDMVehicle):
@@ -338,54 +323,19 @@ class BackgroundVehicle(IDMVehicle):
         return free >= need or e >= len(self.route_lanes)
 
     def _consider_lane_change(self, ctx: TickContext, info: LaneInfo) -> None:
-        """MOBIL on multi-lane roads, away from junctions (our own neighbour search)."""
+        """MOBIL on multi-lane roads, away from junctions (:func:`mobil.choose_lane`)."""
         p = self.params
         if (self.timer < p.lane_change_delay or self.changing_from is not None
                 or info.junction_id is not None or self.speed < 3.0
                 or info.length - self.s < p.lane_change_min_remaining):
             return
         self.timer = 0.0
-        m, occ, half, v = ctx.town_map, ctx.occupancy, 0.5 * self.LENGTH, self.speed
-        v0 = self.desired_speed(info)
-        gap_o, v_o = self._gap_speed(occ.first_ahead(self.lane_index, self.s, self.id),
-                                     self.s, half)
-        a_old = idm_accel(p, v, v0, gap_o, v - v_o)
-        best, best_gain = None, p.lane_change_min_gain
-        for side in (m.left_neighbour(self.lane_index), m.right_neighbour(self.lane_index)):
-            if side is None or self.graph.junction_of(side) is not None:
-                continue
-            s2 = float(self.graph.info(side).lane.local_coordinates(self.position)[0])
-            new_lead = occ.first_ahead(side, s2, self.id)
-            back = follower_along(occ, self.graph, side, s2, self.id)
-            gap_l, v_l = self._gap_speed(new_lead, s2, half)
-            if gap_l < p.jam_distance + 2.0:
-                continue
-            gain = idm_accel(p, v, v0, gap_l, v - v_l) - a_old
-            if back is not None:
-                new_foll = back[1]
-                gap_f = back[0] - half - new_foll.half_length
-                fp = new_foll.obj.params if isinstance(new_foll.obj, BackgroundVehicle) else p
-                if gap_f < fp.jam_distance + 1.0:
-                    continue
-                a_f = idm_accel(fp, new_foll.speed, max(new_foll.speed, 1.0), gap_f,
-                                new_foll.speed - v)
-                if a_f < -p.lane_change_max_braking:
-                    continue
-                gain += p.politeness * min(a_f, 0.0)
-            if gain > best_gain:
-                best, best_gain = side, gain
+        best = choose_lane(self, ctx, self.desired_speed(info))
         if best is not None:
             self.changing_from = self.lane_index
             self.route_lanes[self.route_pos + 1:] = []
             self.route_lanes[self.route_pos] = best
             self.on_state_update()
-
-    @staticmethod
-    def _gap_speed(o: Occupant | None, s: float, half: float) -> tuple[float, float]:
-        """(bumper gap, speed) of a leader ``o`` ahead of centre ``s``; (inf, 0) if none."""
-        if o is None:
-            return _INF, 0.0
-        return o.s - o.half_length - s - half, o.speed
 
     def act(self, action: dict | str | None = None, granted: bool = False) -> None:
         """Phase 2: the acceleration and steering command (after the grants)."""

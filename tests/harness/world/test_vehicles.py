@@ -11,8 +11,8 @@ from highway_env.vehicle.behavior import IDMVehicle
 from harness.world.config import DriverParams
 from harness.world.control import VehicleControl
 from harness.world.layout import LightState
+from harness.world.mobil import idm_accel
 from harness.world.occupancy import TickContext
-from harness.world.vehicles import idm_accel
 
 _spec = importlib.util.spec_from_file_location(
     "scene_helpers", pathlib.Path(__file__).with_name("scene_helpers.py"))
