@@ -58,11 +58,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repetitions", type=int, default=1)
     p.add_argument("--route-ids", default="")
     p.add_argument("--no-doc", action="store_true", help="print only")
+    p.add_argument("--out", type=Path, help="keep the run here (default: a temp dir)")
     args = p.parse_args(argv)
-    out = Path(tempfile.mkdtemp(prefix="ib-bench-"))
+    run_dir = args.out if args.out else Path(tempfile.mkdtemp(prefix="ib-bench-")) / "run"
     cmd = [str(Path(sys.executable).parent / "ib-eval"), "--suite", args.suite, "--agent",
            args.agent, "--workers", str(args.workers), "--repetitions",
-           str(args.repetitions), "--out", str(out / "run"), "--quiet"]
+           str(args.repetitions), "--out", str(run_dir), "--quiet"]
     if args.route_ids:
         cmd += ["--route-ids", args.route_ids]
     start = time.perf_counter()
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     if proc.returncode not in (0, 1):
         print(f"ib-eval failed with exit code {proc.returncode}", file=sys.stderr)
         return proc.returncode
-    data = json.loads((out / "run" / "results.json").read_text())
+    data = json.loads((run_dir / "results.json").read_text())
     ck = data["_checkpoint"]
     game = float(ck["global_record"]["meta"]["duration_game"])
     scores = ck["global_record"]["scores"]
