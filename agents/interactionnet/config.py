@@ -114,6 +114,10 @@ class InteractionNetConfig:
         refine_iters: passes of the refinement GRU (LAV: 5).
         refine_lane_changes: refine lane-change plans too; LAV uses the unrefined branch for
             change-left / change-right, whose GNSS target does not show the lane change.
+        planner_speed_input: add the ego's measured speed to the planner's embedding. The
+            paper lists no such input and LAV's planner takes none; the first ``cpu`` run
+            with it stood still (imitation's "inertia" shortcut: standing predicts
+            standing), so it is off. Kept as a switch for that comparison.
         crop_jitter_m / crop_jitter_deg: training-time uniform noise on the other vehicles'
             crop poses, x (m) and yaw (deg), so the joint module tolerates detection errors
             (LAV ``feature_x_jitter`` 1.5 m, ``feature_angle_jitter`` 20 deg).
@@ -168,6 +172,7 @@ class InteractionNetConfig:
     waypoint_hz: float = 4.0
     refine_iters: int = 5
     refine_lane_changes: bool = False
+    planner_speed_input: bool = False
     crop_jitter_m: float = 1.5
     crop_jitter_deg: float = 20.0
     use_local_transformer: bool = True

@@ -1,7 +1,8 @@
 """Waypoint generator (paper Sec. III-C; LAV's ``cast`` / ``plan`` decoders, agents spec A2.6).
 
-A CNN + flatten embeds each vehicle's F_hat into ``embed_dim`` (paper: 512). The ego adds its
-speed (the single LiDAR frame shows no motion) and runs 6 behaviour-branch GRUs, each fed the
+A CNN + flatten embeds each vehicle's F_hat into ``embed_dim`` (paper: 512). The ego runs 6
+behaviour-branch GRUs (its measured speed is added to the embedding only with
+``config.planner_speed_input``, off by default: the paper and LAV plan without it), each fed the
 embedding at every step, whose per-step deltas are accumulated into T waypoints. The
 commanded branch is then refined: a GRU with the embedding as initial state reads, at every
 step, the normalised GNSS target and the current plan, and an MLP gives per-step corrections
@@ -66,7 +67,7 @@ class EgoPlanner(nn.Module):
         self.iters = config.refine_iters
         self.refine_lane_changes = config.refine_lane_changes
         self.steps = t
-        self.speed_embedding = nn.Linear(1, e)
+        self.speed_embedding = nn.Linear(1, e) if config.planner_speed_input else None
         self.branches = nn.ModuleList(
             [DeltaGRU(e, config.branch_hidden, t) for _ in range(config.num_behaviors)]
         )
@@ -91,7 +92,7 @@ class EgoPlanner(nn.Module):
             emb: (B, E) ego embedding.
             command: (B,) long branch index (:class:`Behavior`).
             target: (B, 2) GNSS target in the ego frame, m.
-            speed: (B,) ego speed, m/s.
+            speed: (B,) ego speed, m/s (used only with ``planner_speed_input``).
             all_branches: also run the branches that were not commanded.
 
         Returns:
@@ -100,7 +101,9 @@ class EgoPlanner(nn.Module):
             the commanded branch is needed (and trained), so by default only it runs: one
             GRU per distinct command in the batch instead of six.
         """
-        e = emb + self.speed_embedding(speed.unsqueeze(-1).to(emb.dtype) / 10.0)  # (B, E)
+        e = emb  # (B, E)
+        if self.speed_embedding is not None:
+            e = emb + self.speed_embedding(speed.unsqueeze(-1).to(emb.dtype) / 10.0)
         branches = None
         if all_branches:
             branches = torch.stack([branch(e) for branch in self.branches], dim=1)  # (B,6,T,2)

@@ -49,13 +49,23 @@ def test_ego_planner_selects_the_commanded_branch(config):
     assert (other[0] - plan[0]).abs().max() > 0
 
 
-def test_refinement_uses_the_target_and_the_speed():
+def test_refinement_uses_the_target_not_the_speed_by_default():
     planner = EgoPlanner(TINY)
+    assert not TINY.planner_speed_input and planner.speed_embedding is None
     emb, cmd = torch.randn(1, TINY.embed_dim), torch.tensor([3])
     _, a = planner(emb, cmd, torch.tensor([[20.0, 0.0]]), torch.tensor([5.0]))
     _, b = planner(emb, cmd, torch.tensor([[20.0, 15.0]]), torch.tensor([5.0]))
     _, c = planner(emb, cmd, torch.tensor([[20.0, 0.0]]), torch.tensor([0.0]))
-    assert (a - b).abs().max() > 0 and (a - c).abs().max() > 0
+    assert (a - b).abs().max() > 0
+    torch.testing.assert_close(a, c)  # the measured speed is no input of the plan
+
+
+def test_the_speed_switch_feeds_the_measured_speed():
+    planner = EgoPlanner(replace(TINY, planner_speed_input=True))
+    emb, cmd, target = torch.randn(1, TINY.embed_dim), torch.tensor([3]), torch.randn(1, 2)
+    _, a = planner(emb, cmd, target, torch.tensor([5.0]))
+    _, c = planner(emb, cmd, target, torch.tensor([0.0]))
+    assert (a - c).abs().max() > 0
 
 
 def test_lane_changes_keep_the_unrefined_branch_as_in_lav():
