@@ -17,6 +17,7 @@ goes through spatial hashes, so the cost grows with the number of nearby things 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,13 +98,20 @@ def _segments_cross(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     return p0[i] + t[i, j][:, None] * r[i, 0]
 
 
-def box_polygon_contact(box: Box, poly: np.ndarray) -> tuple[float, float] | None:
-    """Where ``box`` overlaps polygon ``poly`` ((K, 2), any simple polygon), or None."""
+def overlap_points(box: Box, poly: np.ndarray) -> np.ndarray:
+    """(K, 2) points of the overlap of ``box`` and polygon ``poly`` ((M, 2), any simple
+    polygon): box corners inside it, edge crossings, its vertices inside the box; empty
+    when they do not touch."""
     c = box.corners()
     inside = c[points_in_polygon(c, poly)]
     cross = _segments_cross(c, poly)
     verts = poly[points_in_polygon(poly, c)]
-    pts = np.concatenate([inside, cross, verts])
+    return np.concatenate([inside, cross, verts])
+
+
+def box_polygon_contact(box: Box, poly: np.ndarray) -> tuple[float, float] | None:
+    """Where ``box`` overlaps polygon ``poly`` ((K, 2), any simple polygon), or None."""
+    pts = overlap_points(box, poly)
     if len(pts) == 0:
         return None
     m = pts.mean(axis=0)
@@ -134,9 +142,18 @@ def close_pairs(xy: np.ndarray, r: float) -> list[tuple[int, int]]:
 
 
 class LayoutIndex:
-    """The town's collidable layout areas, hashed by bounding box."""
+    """The town's collidable layout areas, hashed by bounding box.
 
-    def __init__(self, layers) -> None:
+    Rule: a lane's surface is never layout. With ``on_lane`` (a point -> bool test, e.g.
+    ``TownMap.lane_at(xy).on_lane``), a contact with a sidewalk or verge counts only when
+    part of the overlap is off every lane: where a generated curb or verge polygon reaches
+    into a lane (roundabout exits, ramp tapers), a car on that lane does not hit it.
+    Buildings always count.
+    """
+
+    def __init__(self, layers, on_lane: Callable[[tuple[float, float]], bool] | None = None
+                 ) -> None:
+        self.on_lane = on_lane
         polys: list[np.ndarray] = []
         ids: list[int] = []
         solid: list[bool] = []
@@ -159,9 +176,14 @@ class LayoutIndex:
         x0, y0, x1, y1 = polygon_bbox(c)
         out = []
         for k in self._grid.query_box(x0, y0, x1, y1):
-            hit = box_polygon_contact(box, self.polygons[k])
-            if hit is not None:
-                out.append((self.ids[k], self.solid[k], hit))
+            pts = overlap_points(box, self.polygons[k])
+            if len(pts) == 0:
+                continue
+            if (self.on_lane is not None and not self.solid[k]
+                    and all(self.on_lane((float(x), float(y))) for x, y in pts)):
+                continue  # the polygon only reaches into a lane: road surface
+            m = pts.mean(axis=0)
+            out.append((self.ids[k], self.solid[k], (float(m[0]), float(m[1]))))
         return out
 
 

@@ -261,6 +261,11 @@ class TownMap:
             return None
         return next(sl for sl in rec.stop_lines if sl.lane_index == tuple(lane_index))
 
+    def on_lane(self, xy) -> bool:
+        """Whether ``xy`` lies on a lane's surface (within its width, inside its length)."""
+        q = self.lane_at(xy)
+        return q is not None and q.on_lane
+
     def is_drivable(self, xy) -> bool:
         """Whether ``xy`` is on a lane (within its width) or inside a junction box."""
         q = self.lane_at(xy)

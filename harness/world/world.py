@@ -50,7 +50,7 @@ def _static_for(town_map) -> tuple[LaneGraph, LayoutIndex]:
     key = (town_map.name, id(town_map))
     got = _STATIC.get(key)
     if got is None:
-        got = (LaneGraph(town_map), LayoutIndex(town_map.layers))
+        got = (LaneGraph(town_map), LayoutIndex(town_map.layers, town_map.on_lane))
         _STATIC[key] = got
     return got
 

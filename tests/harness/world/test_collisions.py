@@ -95,6 +95,23 @@ def test_layout_areas_have_ids_and_solidity():
     assert _detect(det, EGO, [])[0] == ()
 
 
+def test_a_curb_reaching_into_a_lane_is_road_surface_there():
+    # A lane |y| <= 3.5 along x; the curb polygon (y from 3 to 5) reaches 0.5 m into it.
+    on_lane = lambda xy: abs(xy[1]) <= 3.5  # noqa: E731
+    det = EgoCollisionDetector(LayoutIndex(_layers(), on_lane))
+    # Box edge at y = 3.3: inside the curb polygon but on the lane -> no contact.
+    assert _detect(det, Box(0.0, 2.25, 0.0, 4.9, 2.1), [])[0] == ()
+    det.reset()
+    # Box edge at y = 3.8: part of the overlap is off the lane -> the curb is hit.
+    found, solid = _detect(det, Box(0.0, 2.75, 0.0, 4.9, 2.1), [])
+    assert [c.other_id for c in found] == [SIDEWALK_ID] and not solid
+    det.reset()
+    # Buildings count even where a lane test says "on lane".
+    det = EgoCollisionDetector(LayoutIndex(_layers(), lambda xy: True))
+    found, _ = _detect(det, Box(19.0, 0.0, 0.0, 4.9, 2.1), [])
+    assert [c.other_id for c in found] == [BUILDING_ID]
+
+
 def test_a_contact_is_reported_once_until_separated():
     det = EgoCollisionDetector(LayoutIndex(_layers()))
     car = ActorBox(7, ActorKind.VEHICLE, Box(4.5, 0.0, 0.0, 4.8, 2.0), 0.0, True)

@@ -9,6 +9,8 @@ from collections import deque
 import numpy as np
 import pytest
 
+from harness.world.collisions import Box, LayoutIndex
+from harness.world.config import EgoParams
 from harness.world.geometry import (
     obb_corners,
     point_in_polygon,
@@ -278,6 +280,33 @@ def test_town_build_is_deterministic_across_processes():
     out = subprocess.run([sys.executable, "-c", src], capture_output=True, text=True, check=True,
                          env={"PYTHONHASHSEED": "123"})
     assert out.stdout.strip() == _digest(get_town("town05"))
+
+
+def _layout_contacts_along_lane_centres(name):
+    """[(lane, s, layout id)] where a car on the centre of a lane touches layout."""
+    m = get_town(name)
+    layout = LayoutIndex(m.layers, m.on_lane)
+    car = EgoParams()
+    bad = []
+    for li in m.lane_indices:
+        lane = m.lane(li)
+        for s in np.arange(0.0, lane.length, 1.0):
+            x, y = lane.position(s, 0.0)
+            box = Box(float(x), float(y), float(lane.heading_at(s)), car.length, car.width)
+            bad += [(li, float(s), lid) for lid, _, _ in layout.contacts(box)]
+    return bad
+
+
+def test_a_car_on_the_roundabout_lanes_touches_no_curb():
+    # town03's roundabout exits once ran over the corner aprons (layout collisions at
+    # IS 0.65 each for a perfect lane follower).
+    assert _layout_contacts_along_lane_centres("town03") == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", TOWN_NAMES)
+def test_a_car_on_any_lane_centre_touches_no_layout(name):
+    assert _layout_contacts_along_lane_centres(name) == []
 
 
 @pytest.mark.slow
