@@ -191,9 +191,12 @@ def _run(args, suite, settings, manifest, episode, pool) -> int:
     new_frames = sum(manifest["routes"][t.route.route_id].get("frames", 0) for t in tasks)
     rate = f", {wall / new_frames * 1000:.0f} s per 1000 frames" if new_frames else ""
     size = f", {c['bytes'] / c['frames'] * 1000 / 2**20:.0f} MiB per 1000" if c["frames"] else ""
-    print(f"{PROG}: {suite.name} -> {out}: {c['routes']}/{len(suite.routes)} routes, "
-          f"{c['frames']} frames, {c['bytes'] / 2**20:.1f} MiB{size}; this run {new_frames} "
-          f"frames in {wall:.1f} s{rate}")
+    done = sum(manifest["routes"].get(r.route_id, {}).get("status") == "complete"
+               for r in suite.routes)
+    print(f"{PROG}: {suite.name} -> {out}: {done}/{len(suite.routes)} routes of this run "
+          f"complete; the collection holds {c['routes']} routes, {c['frames']} frames, "
+          f"{c['bytes'] / 2**20:.1f} MiB{size}; this run {new_frames} frames in {wall:.1f} s"
+          f"{rate}")
     if failed:
         print(f"{PROG}: {len(failed)} route(s) failed: {'; '.join(failed)[:500]} (logs in "
               f"{out / 'logs'}); run again to retry them", file=sys.stderr)

@@ -55,7 +55,9 @@ def test_rerun_resumes_without_recollecting(collected, capsys):
     with pytest.raises(SystemExit) as e:
         main(["--suite", "smoke", "--route-ids", "0", "--out", str(collected), "--max-frames",
               "12", "--horizon", "8", "--frames-per-shard", "5", "--quiet"])
-    assert e.value.code == 0 and "this run 0 frames" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert e.value.code == 0 and "this run 0 frames" in out
+    assert "1/1 routes of this run complete; the collection holds 1 routes" in out
     assert (collected / "index.csv").read_text() == before
 
 
