@@ -101,7 +101,7 @@ class InteractionNetAgent(AutonomousAgent):
             CheckpointError: missing, corrupt or incompatible checkpoint / config.
         """
         path, _ = _resolve_config(path_to_conf_file)
-        ckpt.load_model(path)
+        ckpt.check_model(path)  # no torch compute here: the caller forks workers next
 
     def setup(self, path_to_conf_file: str | None) -> None:
         """Load the checkpoint; the agent stays on the SENSORS track."""

@@ -98,6 +98,31 @@ def load(path: str | Path) -> dict[str, Any]:
     return data
 
 
+def check_model(path: str | Path, model_cls: Any = None) -> dict[str, Any]:
+    """:func:`load_model`'s checks without computing anything: the model is built on the
+    ``meta`` device, so no tensor is allocated and no torch thread pool is started. A
+    command line calls this in the parent process before it forks workers: a parent that
+    has run a parallel torch op (``load_state_dict`` on real tensors does) leaves OpenMP
+    locks that deadlock forked children on their first torch op.
+
+    Raises:
+        CheckpointError: as :func:`load_model`.
+    """
+    if model_cls is None:
+        from .model import InteractionNet as model_cls
+    data = load(path)
+    config = config_from_dict(data["config"])
+    with torch.device("meta"):
+        model = model_cls(config)
+    try:
+        model.load_state_dict(data["model"], assign=True)  # assign: no copy, same checks
+    except RuntimeError as e:
+        first = str(e).strip().splitlines()[0]
+        raise CheckpointError(f"checkpoint {path}: weights do not fit its config "
+                              f"({first[:160]})") from None
+    return data
+
+
 def load_model(path: str | Path, model_cls: Any = None) -> tuple[Any, dict[str, Any]]:
     """An :class:`InteractionNet` in eval mode with the checkpoint's weights, and the
     checkpoint dict.

@@ -50,6 +50,43 @@ def test_missing_or_corrupt_checkpoint_is_a_clear_error(tmp_path):
         InteractionNetAgent().setup(str(conf))
 
 
+_FORK_AFTER_VALIDATE = """
+import multiprocessing as mp, sys
+import torch
+from agents.interactionnet.agent import InteractionNetAgent
+from agents.interactionnet import checkpoint as ckpt
+{check}(sys.argv[1])
+def child():
+    x = torch.randn(8, 16, 64, 64)
+    torch.nn.functional.conv2d(x, torch.randn(16, 16, 3, 3)).sum()
+p = mp.get_context("fork").Process(target=child)
+p.start(); p.join(60)
+print("hung" if p.is_alive() else f"exit {{p.exitcode}}")
+if p.is_alive():
+    p.kill()
+"""
+
+
+@pytest.mark.parametrize("check, want", [
+    ("InteractionNetAgent.validate_setup", "exit 0"),
+    # the control: a real load in the parent leaves OpenMP locks behind (when torch has
+    # more than one thread), so the forked child hangs; ib-eval's workers are such children
+    pytest.param("ckpt.load_model", "hung", marks=[pytest.mark.slow, pytest.mark.skipif(
+        torch.get_num_threads() < 2, reason="one torch thread: no OpenMP pool to inherit")]),
+])
+def test_validate_setup_leaves_forked_workers_usable(tmp_path, check, want):
+    import subprocess
+    import sys
+
+    from agents.interactionnet.config import CPU
+
+    path = tmp_path / "cpu.pt"
+    ckpt.save(path, {"config": ckpt.config_to_dict(CPU), "model": InteractionNet(CPU).state_dict()})
+    out = subprocess.run([sys.executable, "-c", _FORK_AFTER_VALIDATE.format(check=check),
+                          str(path)], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip().splitlines()[-1] == want, out.stderr[-500:]
+
+
 def test_frames_round_trip():
     pose = np.array([3.0, -2.0, 0.7])
     xy = np.array([[5.0, 1.0], [-2.0, 4.0]])
