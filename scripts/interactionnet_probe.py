@@ -1,0 +1,101 @@
+"""Why InteractionNet brakes: drive one route and tally the controller's decisions.
+
+    .venv/bin/python scripts/interactionnet_probe.py --suite smoke --route 0 --game-s 40
+
+Runs ``InteractionNetAgent`` (the shipped checkpoint, or ``--checkpoint``) in the loop
+``ib-eval`` uses, for ``--game-s`` simulated seconds, and samples the controller once per
+game second: the ego speed, the plan's desired speed, the stop reason (none, plan, stop
+head, collision, pedestrian) and, for a stop, which detection caused it. ``--margins S P``
+replaces the static-vehicle and pedestrian box margins of the controller for the run.
+Prints the tally and one line per sample; the route ends as ``Simulation crashed`` at the
+cut (the safety stop), which is not a fault.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import os
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from agents.interactionnet.agent import InteractionNetAgent  # noqa: E402
+from agents.interactionnet.controller import CollisionAwareController, ControllerConfig  # noqa: E402
+
+_LOG = "IB_PROBE_LOG"
+_MARGINS = "IB_PROBE_MARGINS"
+
+
+class ProbeAgent(InteractionNetAgent):
+    """InteractionNetAgent that records a sample of its controller's decisions."""
+
+    def setup(self, path_to_conf_file):
+        super().setup(path_to_conf_file)
+        self.samples: list[dict] = []
+        if os.environ.get(_MARGINS):
+            static, ped = json.loads(os.environ[_MARGINS])
+            self.controller = CollisionAwareController(
+                replace(ControllerConfig(), margin_static=static, margin_pedestrian=ped))
+
+    def run_step(self, input_data, timestamp):
+        control = super().run_step(input_data, timestamp)
+        d, plan = self.last_debug, self._kept["plan"]
+        if d is not None and (self.ticks - 1) % 20 == 0:  # 20 Hz ticks: once per game second
+            speed = float(input_data["speed"][1]["speed"])
+            row = {"t": round(timestamp, 2), "speed": round(speed, 2),
+                   "desired": round(d.desired_speed, 2), "stop": d.stop_reason.value}
+            if d.collision_with >= 0:
+                row["vehicle_xy_yaw"] = [round(float(v), 1) for v in
+                                         plan.others_pose[d.collision_with][:3]]
+            if d.pedestrian_step >= 0 and len(plan.pedestrians):
+                row["pedestrians_xy"] = [[round(float(v), 1) for v in p[:2]]
+                                         for p in plan.pedestrians]
+            self.samples.append(row)
+        return control
+
+    def destroy(self):
+        Path(os.environ[_LOG]).write_text(json.dumps(self.samples))
+        super().destroy()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Drive, tally, print."""
+    from harness.runner.episode import EpisodeConfig, EpisodeTask, run_episode
+    from routes import load_suite
+
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--suite", default="smoke")
+    p.add_argument("--route", type=int, default=0, help="route index in the suite")
+    p.add_argument("--game-s", type=float, default=40.0)
+    p.add_argument("--checkpoint", help="default: the shipped checkpoint")
+    p.add_argument("--margins", nargs=2, type=float, metavar=("STATIC", "PEDESTRIAN"))
+    args = p.parse_args(argv)
+    log = Path(os.environ.get("TMPDIR", "/tmp")) / f"ib-probe-{os.getpid()}.json"
+    os.environ[_LOG] = str(log)
+    if args.margins:
+        os.environ[_MARGINS] = json.dumps(args.margins)
+    route = load_suite(args.suite).routes[args.route]
+    res = run_episode(EpisodeTask(0, 0, route), EpisodeConfig(
+        agent=f"{Path(__file__).resolve()}:ProbeAgent", agent_config=args.checkpoint,
+        max_game_s=args.game_s))
+    if not log.is_file():
+        print(f"interactionnet_probe: the route failed before driving: {res.status.value}",
+              file=sys.stderr)
+        return 2
+    samples = json.loads(log.read_text())
+    log.unlink()
+    print(f"{args.suite} route {route.route_id}: {res.route_completion:.1f} % RC after "
+          f"{res.duration_game_s:.0f} game s; stop reasons over {len(samples)} samples: "
+          f"{dict(collections.Counter(s['stop'] for s in samples))}")
+    for s in samples:
+        print(json.dumps(s))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
