@@ -62,7 +62,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     info = card(ckpt.load(args.dest), args.dest, args.command)
     args.dest.with_suffix(".json").write_text(json.dumps(info, indent=1) + "\n")
-    print(f"{args.dest.relative_to(ROOT)}: {size / 1e6:.2f} MB, sha256 {info['sha256'][:12]}")
+    shown = args.dest.resolve()
+    shown = shown.relative_to(ROOT) if shown.is_relative_to(ROOT) else shown
+    print(f"{shown}: {size / 1e6:.2f} MB, sha256 {info['sha256'][:12]}")
     return 0
 
 
