@@ -1,0 +1,34 @@
+"""scripts/results_matrix.py: the doc table goes between its markers, nowhere else."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+_PATH = Path(__file__).resolve().parents[2] / "scripts" / "results_matrix.py"
+_spec = importlib.util.spec_from_file_location("results_matrix", _PATH)
+rm = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(rm)
+
+
+def test_table_replaces_only_the_marked_block(tmp_path, monkeypatch):
+    doc = tmp_path / "results.md"
+    doc.write_text(f"# R\n\nintro\n\n{rm.BEGIN}\nold table\n{rm.END}\n\n## after\ntext\n")
+    monkeypatch.setattr(rm, "DOC", doc)
+    rm._write_doc("| Method | DS |\n|---|---|\n| expert | 99 |\n", ["- `ib-eval ...`: 12 s"])
+    text = doc.read_text()
+    assert text.startswith("# R\n\nintro\n\n") and text.endswith(f"{rm.END}\n\n## after\ntext\n")
+    assert "old table" not in text and "| expert | 99 |" in text and "`ib-eval ...`: 12 s" in text
+    rm._write_doc("| Method | DS |\n|---|---|\n| expert | 98 |\n", ["- second"])
+    assert doc.read_text().count(rm.BEGIN) == 1 and "| expert | 99 |" not in doc.read_text()
+
+
+def test_a_doc_without_markers_is_refused(tmp_path, monkeypatch):
+    doc = tmp_path / "results.md"
+    doc.write_text("# no markers\n")
+    monkeypatch.setattr(rm, "DOC", doc)
+    with pytest.raises(SystemExit, match="markers"):
+        rm._write_doc("t", ["l"])
+    assert doc.read_text() == "# no markers\n"
