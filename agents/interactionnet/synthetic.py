@@ -106,7 +106,9 @@ def synthetic_batch(
         point_batch=torch.cat(batch_index),
         projections=camera_projections(config).expand(batch_size, -1, -1, -1).clone(),
         command=torch.full((batch_size,), int(Behavior.FOLLOW), dtype=torch.long),
-        target_point=torch.tensor([[40.0, 0.0]]).expand(batch_size, 2).clone(),
+        # The target is where the ego is after T steps: the plan is learnable from the
+        # model's inputs (the planner sees no speed, see config.planner_speed_input).
+        target_point=ego_future[:, -1].clone(),
         speed=ego_speed,
     )
     targets = InteractionNetTargets(
