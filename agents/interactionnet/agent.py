@@ -77,6 +77,10 @@ def _resolve_config(path_to_conf_file: str | None) -> tuple[Path, int]:
         conf = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError) as e:
         raise ckpt.CheckpointError(f"agent config {path} is not readable JSON ({e})") from None
+    unknown = sorted(set(conf) - {"checkpoint", "model_every"}) if isinstance(conf, dict) else None
+    if unknown is None or unknown:
+        raise ckpt.CheckpointError(f"agent config {path}: expected an object with the keys "
+                                   f"checkpoint, model_every; got {unknown or type(conf).__name__}")
     every = conf.get("model_every", 2)
     if not isinstance(every, int) or every < 1:
         raise ckpt.CheckpointError(f"agent config {path}: model_every must be an int >= 1")

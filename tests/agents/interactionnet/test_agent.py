@@ -48,6 +48,9 @@ def test_missing_or_corrupt_checkpoint_is_a_clear_error(tmp_path):
     conf.write_text(json.dumps({"checkpoint": "missing.pt"}))
     with pytest.raises(ckpt.CheckpointError, match="missing.pt does not exist"):
         InteractionNetAgent().setup(str(conf))
+    conf.write_text(json.dumps({"routes": [], "checkpoint": "missing.pt"}))
+    with pytest.raises(ckpt.CheckpointError, match=r"model_every; got \['routes'\]"):
+        InteractionNetAgent.validate_setup(str(conf))
 
 
 _FORK_AFTER_VALIDATE = """
