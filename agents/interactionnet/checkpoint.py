@@ -98,6 +98,16 @@ def load(path: str | Path) -> dict[str, Any]:
     return data
 
 
+def _fit(model: Any, data: dict[str, Any], path: str | Path, assign: bool = False) -> None:
+    """Load ``data['model']`` into ``model``; a mismatch is a :class:`CheckpointError`."""
+    try:
+        model.load_state_dict(data["model"], assign=assign)
+    except RuntimeError as e:
+        first = str(e).strip().splitlines()[0]
+        raise CheckpointError(f"checkpoint {path}: weights do not fit its config "
+                              f"({first[:160]})") from None
+
+
 def check_model(path: str | Path, model_cls: Any = None) -> dict[str, Any]:
     """:func:`load_model`'s checks without computing anything: the model is built on the
     ``meta`` device, so no tensor is allocated and no torch thread pool is started. A
@@ -111,15 +121,9 @@ def check_model(path: str | Path, model_cls: Any = None) -> dict[str, Any]:
     if model_cls is None:
         from .model import InteractionNet as model_cls
     data = load(path)
-    config = config_from_dict(data["config"])
     with torch.device("meta"):
-        model = model_cls(config)
-    try:
-        model.load_state_dict(data["model"], assign=True)  # assign: no copy, same checks
-    except RuntimeError as e:
-        first = str(e).strip().splitlines()[0]
-        raise CheckpointError(f"checkpoint {path}: weights do not fit its config "
-                              f"({first[:160]})") from None
+        model = model_cls(config_from_dict(data["config"]))
+    _fit(model, data, path, assign=True)  # assign: no copy, the same shape checks
     return data
 
 
@@ -133,13 +137,7 @@ def load_model(path: str | Path, model_cls: Any = None) -> tuple[Any, dict[str, 
     if model_cls is None:
         from .model import InteractionNet as model_cls
     data = load(path)
-    config = config_from_dict(data["config"])
-    model = model_cls(config)
-    try:
-        model.load_state_dict(data["model"])
-    except RuntimeError as e:
-        first = str(e).strip().splitlines()[0]
-        raise CheckpointError(f"checkpoint {path}: weights do not fit its config "
-                              f"({first[:160]})") from None
+    model = model_cls(config_from_dict(data["config"]))
+    _fit(model, data, path)
     model.eval()
     return model, data
