@@ -12,10 +12,10 @@
 Parameters live on each instance (``self.params`` and the instance attributes
 ``DISTANCE_WANTED`` etc. that shadow, never overwrite, highway-env's class attributes).
 
-Rules followed: stop at the stop line on red, and on yellow when the stop needs at most
-``yellow_max_decel``; full stop at a stop sign, then first come first served; yield
-(first come first served) at unsignalised junctions; stop before a crosswalk that a
-pedestrian occupies; slow down for curves. Routes are random walks through the lane graph.
+Rules: stop at the stop line on red, and on yellow when the stop needs at most ``yellow_max_decel``;
+full stop at a stop sign, then first come first served, as at unsignalised junctions; stop before
+a crosswalk a pedestrian occupies; slow down for curves. Routes are random walks on the lane graph
+(IDM and the MOBIL lane choice: :mod:`harness.world.mobil`).
 """
 
 from __future__ import annotations
@@ -330,11 +330,9 @@ class BackgroundVehicle(IDMVehicle):
                 or info.length - self.s < p.lane_change_min_remaining):
             return
         self.timer = 0.0
-        best = choose_lane(self, ctx, self.desired_speed(info))
-        if best is not None:
+        if (best := choose_lane(self, ctx, self.desired_speed(info))) is not None:
             self.changing_from = self.lane_index
-            self.route_lanes[self.route_pos + 1:] = []
-            self.route_lanes[self.route_pos] = best
+            self.route_lanes[self.route_pos:] = [best]  # the new lane, then a new walk
             self.on_state_update()
 
     def act(self, action: dict | str | None = None, granted: bool = False) -> None:
