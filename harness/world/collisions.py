@@ -145,7 +145,7 @@ class LayoutIndex:
     """The town's collidable layout areas, hashed by bounding box.
 
     Rule: a lane's surface is never layout. With ``on_lane`` (a point -> bool test, e.g.
-    ``TownMap.lane_at(xy).on_lane``), a contact with a sidewalk or verge counts only when
+    ``TownMap.on_lane``), a contact with a sidewalk or verge counts only when
     part of the overlap is off every lane: where a generated curb or verge polygon reaches
     into a lane (roundabout exits, ramp tapers), a car on that lane does not hit it.
     Buildings always count.

@@ -268,8 +268,7 @@ class TownMap:
 
     def is_drivable(self, xy) -> bool:
         """Whether ``xy`` is on a lane (within its width) or inside a junction box."""
-        q = self.lane_at(xy)
-        return (q is not None and q.on_lane) or self.in_junction(xy) is not None
+        return self.on_lane(xy) or self.in_junction(xy) is not None
 
     # -- routes -------------------------------------------------------------------------
     def plan_route(self, keypoints) -> DenseRoute:
