@@ -191,8 +191,7 @@ def _run(args, suite, settings, manifest, episode, pool) -> int:
     new_frames = sum(manifest["routes"][t.route.route_id].get("frames", 0) for t in tasks)
     rate = f", {wall / new_frames * 1000:.0f} s per 1000 frames" if new_frames else ""
     size = f", {c['bytes'] / c['frames'] * 1000 / 2**20:.0f} MiB per 1000" if c["frames"] else ""
-    done = sum(manifest["routes"].get(r.route_id, {}).get("status") == "complete"
-               for r in suite.routes)
+    done = len(set(complete_routes(manifest)) & {r.route_id for r in suite.routes})
     print(f"{PROG}: {suite.name} -> {out}: {done}/{len(suite.routes)} routes of this run "
           f"complete; the collection holds {c['routes']} routes, {c['frames']} frames, "
           f"{c['bytes'] / 2**20:.1f} MiB{size}; this run {new_frames} frames in {wall:.1f} s"
