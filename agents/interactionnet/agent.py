@@ -7,10 +7,11 @@ with), nothing privileged. Each tick:
 1. pose from GNSS (lat/lon -> world x, y with the sensor's geo-reference) and the IMU
    compass; the route planner (:mod:`.navigation`) turns the downsampled GNSS route of
    ``set_global_plan`` into the ego-frame target point and the behaviour command;
-2. every ``model_every`` ticks (default 2: 10 Hz, the LiDAR's rate; the first tick
-   always), the model runs on the images (resized to ``image_hw``), the LiDAR in the ego
-   frame, the camera projections, command, target and speed; its plan and predictions
-   are kept in the world frame;
+2. on each new camera frame (the cameras declare ``sensor_tick = model_every / 20 Hz``,
+   default 2: 10 Hz, the LiDAR's rate, so the cameras render only when the model reads
+   them; the first tick always), the model runs on the images (resized to
+   ``image_hw``), the LiDAR in the ego frame, the camera projections, command, target
+   and speed; its plan and predictions are kept in the world frame;
 3. every tick, the kept plan and predictions are moved into the current ego frame and the
    collision-aware controller (:mod:`.controller`) gives the control.
 
@@ -22,7 +23,8 @@ tick's predictions); negative keys never name a real actor (ids start at 1). The
 runner's metric must associate them with actors (see the module's note in the report).
 
 Configuration (``--agent-config``): a ``.pt`` checkpoint, or a JSON file
-``{"checkpoint": path, "model_every": 2}``; default ``checkpoints/cpu.pt`` next to this file.
+``{"checkpoint": path, "model_every": 2, "det_min_score": [0.4, 0.3], "threads": 1}`` (see
+:class:`AgentSettings`); default ``checkpoints/cpu.pt`` next to this file.
 A missing or corrupt checkpoint raises :class:`~.checkpoint.CheckpointError` from
 :meth:`InteractionNetAgent.setup` and from :meth:`InteractionNetAgent.validate_setup`.
 """
@@ -50,6 +52,8 @@ from .records import InteractionNetInput
 
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "checkpoints" / "cpu.pt"
 """The shipped ``cpu`` checkpoint."""
+SIM_HZ = 20.0
+"""The simulation rate the agent assumes (CARLA leaderboard: 20 Hz)."""
 
 
 def _to_world(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -66,26 +70,64 @@ def _to_ego(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
     return np.stack([c * d[..., 0] + s * d[..., 1], s * d[..., 0] - c * d[..., 1]], axis=-1)
 
 
-def _resolve_config(path_to_conf_file: str | None) -> tuple[Path, int]:
-    """(checkpoint path, model_every) from the agent config argument."""
+DEFAULT_DET_MIN_SCORE = (0.4, 0.3)
+"""Detection floors (vehicle, pedestrian) the agent drives with, read off the held-out
+table of ``scripts/interactionnet_detection_eval.py`` (docs/interactionnet.md): precision
+0.95 / 0.92 there, against 0.63 / 0.41 at the training floor 0.1 (LAV's)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class AgentSettings:
+    """What ``--agent-config`` sets.
+
+    Attributes:
+        checkpoint: the ``.pt`` file.
+        model_every: run the model every N ticks of 20 Hz (2: 10 Hz, the LiDAR's rate).
+        det_min_score: (vehicle, pedestrian) heatmap floors of the detections that feed
+            planning and the controller; they replace the checkpoint's ``det_min_score``.
+        threads: torch threads of the agent's process (``torch.set_num_threads``); 1, so
+            that ``ib-eval --workers N`` on N cores does not oversubscribe them.
+    """
+
+    checkpoint: Path = DEFAULT_CHECKPOINT
+    model_every: int = 2
+    det_min_score: tuple[float, float] = DEFAULT_DET_MIN_SCORE
+    threads: int = 1
+
+
+_KEYS = ("checkpoint", "model_every", "det_min_score", "threads")
+
+
+def _resolve_config(path_to_conf_file: str | None) -> AgentSettings:
+    """The settings from the agent config argument (None, a ``.pt`` or a ``.json``)."""
     if path_to_conf_file is None:
-        return DEFAULT_CHECKPOINT, 2
+        return AgentSettings()
     path = Path(path_to_conf_file)
     if path.suffix.lower() != ".json":
-        return path, 2
+        return AgentSettings(checkpoint=path)
     try:
         conf = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError) as e:
         raise ckpt.CheckpointError(f"agent config {path} is not readable JSON ({e})") from None
-    unknown = sorted(set(conf) - {"checkpoint", "model_every"}) if isinstance(conf, dict) else None
+    unknown = sorted(set(conf) - set(_KEYS)) if isinstance(conf, dict) else None
     if unknown is None or unknown:
         raise ckpt.CheckpointError(f"agent config {path}: expected an object with the keys "
-                                   f"checkpoint, model_every; got {unknown or type(conf).__name__}")
-    every = conf.get("model_every", 2)
-    if not isinstance(every, int) or every < 1:
-        raise ckpt.CheckpointError(f"agent config {path}: model_every must be an int >= 1")
+                                   f"{', '.join(_KEYS)}; got {unknown or type(conf).__name__}")
+    every, threads = conf.get("model_every", 2), conf.get("threads", 1)
+    for key, value in (("model_every", every), ("threads", threads)):
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise ckpt.CheckpointError(f"agent config {path}: {key} must be an int >= 1")
+    floors = conf.get("det_min_score", list(DEFAULT_DET_MIN_SCORE))
+    if isinstance(floors, (int, float)):
+        floors = [floors, floors]
+    if (not isinstance(floors, list) or len(floors) != 2
+            or not all(isinstance(f, (int, float)) and 0 <= f <= 1 for f in floors)):
+        raise ckpt.CheckpointError(f"agent config {path}: det_min_score must be a score in "
+                                   "[0, 1] or a [vehicle, pedestrian] pair of them")
     raw = Path(conf.get("checkpoint", DEFAULT_CHECKPOINT))
-    return (raw if raw.is_absolute() else path.parent / raw), every
+    return AgentSettings(checkpoint=raw if raw.is_absolute() else path.parent / raw,
+                         model_every=every, det_min_score=(float(floors[0]), float(floors[1])),
+                         threads=threads)
 
 
 class InteractionNetAgent(AutonomousAgent):
@@ -104,14 +146,18 @@ class InteractionNetAgent(AutonomousAgent):
         Raises:
             CheckpointError: missing, corrupt or incompatible checkpoint / config.
         """
-        path, _ = _resolve_config(path_to_conf_file)
-        ckpt.check_model(path)  # no torch compute here: the caller forks workers next
+        # No torch compute here: the caller forks workers next.
+        ckpt.check_model(_resolve_config(path_to_conf_file).checkpoint)
 
     def setup(self, path_to_conf_file: str | None) -> None:
         """Load the checkpoint; the agent stays on the SENSORS track."""
         self.track = Track.SENSORS
-        path, self.model_every = _resolve_config(path_to_conf_file)
-        self.model, self.checkpoint = ckpt.load_model(path)
+        self.settings = _resolve_config(path_to_conf_file)
+        self.model_every = self.settings.model_every
+        torch.set_num_threads(self.settings.threads)
+        self.model, self.checkpoint = ckpt.load_model(self.settings.checkpoint)
+        self.model.config = dataclasses.replace(self.model.config,
+                                                det_min_score=self.settings.det_min_score)
         self.config = self.model.config
         self.controller = CollisionAwareController()
         self._specs = self.sensors()
@@ -123,12 +169,18 @@ class InteractionNetAgent(AutonomousAgent):
         self.model_ms: list[float] = []
         self.last_debug: ControllerDebug | None = None
         self._kept: dict[str, Any] | None = None
+        self._image_frame = -1
 
     def sensors(self) -> list[dict]:
         """The InteractionNet rig (3 RGB cameras, LiDAR, GNSS, IMU, speedometer)."""
         from harness.sensors.specs import default_interactionnet_sensors
 
-        return default_interactionnet_sensors()
+        every = getattr(self, "model_every", 2)
+        specs = default_interactionnet_sensors()
+        for s in specs:  # the cameras render only as often as the model reads them
+            if s["type"] == "sensor.camera.rgb":
+                s["sensor_tick"] = every / SIM_HZ
+        return specs
 
     def set_global_plan(self, global_plan_gps, global_plan_world_coord) -> None:
         """Keep the downsampled plan and build the route planner on its GNSS points."""
@@ -204,13 +256,15 @@ class InteractionNetAgent(AutonomousAgent):
 
     def run_step(self, input_data: dict[str, tuple[int, Any]], timestamp: float
                  ) -> VehicleControl:
-        """Sense, (re)plan every ``model_every`` ticks, control every tick."""
+        """Sense, (re)plan on each new camera frame, control every tick."""
         pose, speed = self._pose(input_data)
         if self.navigator is None:
             raise RuntimeError("set_global_plan was not called before run_step")
         target_w, road_option = self.navigator.step(pose[:2])
         command = int(behavior(road_option))
-        if self._kept is None or self.ticks % self.model_every == 0:
+        frame = int(input_data[self._rgb_ids[0]][0])
+        if self._kept is None or frame != self._image_frame:  # a new camera frame
+            self._image_frame = frame
             self._run_model(input_data, pose, command, to_ego(target_w, pose[:2], pose[2]),
                             speed, timestamp)
         self.ticks += 1

@@ -92,7 +92,9 @@ class InteractionNetConfig:
         head_channels: hidden width of the detection / BEV-segmentation heads (LAV: 64).
         det_nms_kernel: max-pool NMS window at head resolution, cells (LAV: 7 at 0.25 m).
         det_max_per_class: detections kept per class (LAV: 15).
-        det_min_score: minimum heatmap score of a detection (LAV: 0.1).
+        det_min_score: minimum heatmap score of a detection (LAV: 0.1); one number, or one
+            per :class:`DetClass` (vehicle, pedestrian). Inference only: training plans with
+            the ground-truth agents, so an agent may raise it (``InteractionNetAgent``).
         det_ego_exclusion_m: detections closer than this to the ego origin are dropped (LAV 1 m).
         heatmap_min_radius: minimum Gaussian radius of a heatmap target, cells (CenterPoint: 2).
         heatmap_min_overlap: CornerNet IoU used for the Gaussian radius (CenterPoint: 0.1).
@@ -149,7 +151,7 @@ class InteractionNetConfig:
     head_channels: int = 64
     det_nms_kernel: int = 7
     det_max_per_class: int = 15
-    det_min_score: float = 0.1
+    det_min_score: float | tuple[float, float] = 0.1
     det_ego_exclusion_m: float = 1.0
     heatmap_min_radius: int = 2
     heatmap_min_overlap: float = 0.1
@@ -217,6 +219,11 @@ class InteractionNetConfig:
             raise ValueError(f"crop_rear_m={self.crop_rear_m} outside [0, crop_size_m)")
         if self.max_others < 0 or self.num_waypoints < 2:
             raise ValueError("max_others must be >= 0 and num_waypoints >= 2")
+        floors = self.det_min_score
+        floors = floors if isinstance(floors, tuple) else (floors,)
+        if len(floors) not in (1, len(DetClass)) or not all(0.0 <= f <= 1.0 for f in floors):
+            raise ValueError(f"det_min_score={self.det_min_score!r}: give one score in [0, 1] "
+                             f"or one per class ({len(DetClass)})")
 
     @property
     def grid_hw(self) -> tuple[int, int]:

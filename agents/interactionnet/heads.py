@@ -136,7 +136,9 @@ def decode_detections(maps: DetectionMaps, config: InteractionNetConfig) -> Dete
     boxes = torch.cat([xy, yaw.unsqueeze(-1), size.clamp_min(0.0)], dim=-1)  # (B, 2, top, 5)
     classes = torch.arange(n_cls, device=heat.device).view(1, n_cls, 1).expand(b, n_cls, top)
     far = xy.norm(dim=-1) >= config.det_ego_exclusion_m  # the ego is not another agent
-    valid = (scores >= config.det_min_score) & far
+    floor = torch.as_tensor(config.det_min_score, dtype=heat.dtype, device=heat.device)
+    floor = floor.expand(n_cls).view(1, n_cls, 1)  # (1, 2, 1): a floor per class
+    valid = (scores >= floor) & far
     return Detections(
         boxes=boxes.reshape(b, n_cls * top, 5),
         scores=scores.reshape(b, -1),

@@ -10,7 +10,12 @@ import torch
 
 from agents.api import Track, validate_predictions
 from agents.interactionnet import checkpoint as ckpt
-from agents.interactionnet.agent import InteractionNetAgent, _to_ego, _to_world
+from agents.interactionnet.agent import (
+    DEFAULT_DET_MIN_SCORE,
+    InteractionNetAgent,
+    _to_ego,
+    _to_world,
+)
 from agents.interactionnet.model import InteractionNet
 from agents.interactionnet.navigation import compass_to_yaw, to_ego
 from harness.world.control import validate_control
@@ -49,8 +54,33 @@ def test_missing_or_corrupt_checkpoint_is_a_clear_error(tmp_path):
     with pytest.raises(ckpt.CheckpointError, match="missing.pt does not exist"):
         InteractionNetAgent().setup(str(conf))
     conf.write_text(json.dumps({"routes": [], "checkpoint": "missing.pt"}))
-    with pytest.raises(ckpt.CheckpointError, match=r"model_every; got \['routes'\]"):
+    with pytest.raises(ckpt.CheckpointError, match=r"threads; got \[.routes.\]"):
         InteractionNetAgent.validate_setup(str(conf))
+
+
+@pytest.mark.parametrize("conf, words", [
+    ({"model_every": 0}, "model_every must be an int >= 1"),
+    ({"threads": 1.5}, "threads must be an int >= 1"),
+    ({"det_min_score": [0.4]}, "det_min_score must be"),
+    ({"det_min_score": 1.5}, "det_min_score must be"),
+])
+def test_agent_config_values_are_checked(tmp_path, conf, words):
+    path = tmp_path / "agent.json"
+    path.write_text(json.dumps(conf))
+    with pytest.raises(ckpt.CheckpointError, match=words):
+        InteractionNetAgent.validate_setup(str(path))
+
+
+def test_agent_config_sets_floors_and_threads(tiny, tmp_path):
+    model = _save_tiny(tiny, tmp_path / "m.pt")
+    path = tmp_path / "agent.json"
+    path.write_text(json.dumps({"checkpoint": "m.pt", "det_min_score": 0.25, "threads": 1}))
+    agent = InteractionNetAgent()
+    agent.setup(str(path))
+    assert agent.config.det_min_score == (0.25, 0.25) and torch.get_num_threads() == 1
+    agent = InteractionNetAgent()
+    agent.setup(str(model))  # a bare checkpoint: the defaults
+    assert agent.config.det_min_score == DEFAULT_DET_MIN_SCORE
 
 
 _FORK_AFTER_VALIDATE = """
@@ -114,15 +144,19 @@ def test_a_few_ticks_in_the_world(tiny, tmp_path):
     plan = world_plan(world.route)
     gps = gps_plan(plan, lambda x, y, z: dict(zip(("lat", "lon", "z"), world_to_gnss(x, y, z))))
     agent.set_global_plan(gps, plan)
-    published = []
+    published, image_frames = [], []
     for _ in range(4):
-        control = agent.run_step(rig.render(state), state.t)
+        data = rig.render(state)
+        image_frames.append(data["rgb_front"][0])
+        control = agent.run_step(data, state.t)
         validate_control(control)
         if agent.predictions is not None:
             published.append(validate_predictions(agent.predictions))
             agent.predictions = None
         state = world.step(control)
     assert len(agent.model_ms) == 2  # model every 2 ticks, controller every tick
+    # The cameras render at the model's rate (sensor_tick 0.1 s): each image serves 2 ticks.
+    assert image_frames[0] == image_frames[1] != image_frames[2] == image_frames[3]
     assert len(published) == 2
     for preds in published:
         assert all(k < 0 for k in preds)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 import torch
@@ -72,6 +73,27 @@ def test_decoding_drops_the_ego_and_weak_peaks():
     assert int(det.valid.sum()) == 1  # the box on the ego is not another vehicle
     maps.heatmap[:] = -5.0  # every score ~0.007 < det_min_score
     assert int(decode_detections(maps, TINY).valid.sum()) == 0
+
+
+def test_per_class_floors_drop_each_class_at_its_own_score():
+    boxes = torch.tensor([[[10.3, 2.2, 0.5, 4.5, 2.0], [4.1, -7.7, -2.0, 0.8, 0.7]]])
+    maps, _ = _maps_from_targets(boxes, torch.tensor([[0, 1]]))
+    veh, ped = maps.heatmap[:, 0], maps.heatmap[:, 1]
+    veh[veh == 10.0] = -1.0  # the vehicle's peak score: sigmoid(-1) = 0.27
+    ped[ped == 10.0] = 0.0  # the pedestrian's: 0.5
+    peak = torch.sigmoid(maps.heatmap.flatten(2).max(-1).values)[0]  # (2,) peak per class
+    assert 0.2 < float(peak[0]) < 0.3 and float(peak[1]) > 0.3
+
+    def kept(floors):
+        det = decode_detections(maps, replace(TINY, det_min_score=floors))
+        return det.classes[det.valid].tolist()
+
+    assert kept((0.2, 0.2)) == [0, 1]
+    assert kept((0.3, 0.2)) == [1]  # only the vehicle floor rose above the vehicle peak
+    assert kept((0.2, float(peak[1]) + 0.01)) == [0]
+    assert kept(0.3) == [1]  # one number is both floors
+    with pytest.raises(ValueError, match="det_min_score"):
+        replace(TINY, det_min_score=(0.1, 0.2, 0.3))
 
 
 def test_focal_loss_prefers_the_right_heatmap():

@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 import torch
 
 from agents.interactionnet import checkpoint as ckpt
+from agents.interactionnet.config import Ablation, ablation
 from agents.interactionnet.model import InteractionNet
 from agents.interactionnet.train import (
     ORDER,
     Stage,
     TrainSettings,
+    init_model,
     main,
     set_mode,
     stage_parameters,
@@ -70,6 +74,30 @@ def test_resume_continues_the_epoch_count(tiny, data, tmp_path):
     assert [h["epoch"] for h in meta["history"]] == [1, 2] and meta["step"] == 2
     lr = meta["optimizer"]["param_groups"][0]["lr"]
     assert lr == pytest.approx(3e-4)  # StepLR: halves after 3 epochs, not yet
+
+
+@pytest.mark.parametrize("variant", [Ablation.I, Ablation.II, Ablation.III])
+def test_an_ablation_starts_from_the_full_models_perception(tiny, data, tmp_path, variant):
+    out = tmp_path / "full"
+    train(tiny, data, out, _settings((Stage.PERCEPTION,), (1,)), quiet=True)
+    full = ckpt.load(out / "perception.pt")["model"]
+    config = ablation(tiny, variant)
+    model = init_model(out / "perception.pt", config)
+    own = model.state_dict()
+    assert model.config == config
+    for k, v in own.items():  # every weight of the ablation comes from the full model
+        assert k in full and torch.equal(v, full[k]), k
+    gone = {k.split(".")[1] for k in full if k not in own}
+    assert gone == {"I": {"local"}, "II": {"global_"}, "III": {"local", "global_"}}[variant.value]
+    back = init_model(out / "perception.pt", tiny)  # and the full model from itself
+    assert all(torch.equal(v, full[k]) for k, v in back.state_dict().items())
+
+
+def test_init_refuses_another_preset(tiny, data, tmp_path):
+    out = tmp_path / "full"
+    train(tiny, data, out, _settings((Stage.PERCEPTION,), (1,)), quiet=True)
+    with pytest.raises(ckpt.CheckpointError, match="another config"):
+        init_model(out / "perception.pt", replace(tiny, embed_dim=tiny.embed_dim * 2))
 
 
 def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsys):
