@@ -2,7 +2,8 @@
 
 ``--agent`` takes one of:
 
-- a registered name (:data:`AGENTS`): ``expert``, ``rule-based``, ``interactionnet``;
+- a registered name (:data:`AGENTS`): ``expert``, ``rule-based``, ``interactionnet`` and
+  its ablations ``interactionnet-I`` / ``-II`` / ``-III`` (each with its shipped checkpoint);
 - ``package.module:ClassName``, an importable module;
 - ``path/to/file.py:ClassName``, a Python file anywhere on disk.
 
@@ -25,6 +26,9 @@ AGENTS: dict[str, str] = {
     "expert": "agents.expert:ExpertAgent",
     "rule-based": "agents.rule_based:RuleBasedAgent",
     "interactionnet": "agents.interactionnet.agent:InteractionNetAgent",
+    "interactionnet-I": "agents.interactionnet.agent:InteractionNetIAgent",
+    "interactionnet-II": "agents.interactionnet.agent:InteractionNetIIAgent",
+    "interactionnet-III": "agents.interactionnet.agent:InteractionNetIIIAgent",
 }
 """Registered agent names -> ``module:Class`` import paths."""
 

@@ -5,8 +5,8 @@
 Runs ``InteractionNetAgent`` (the shipped checkpoint, or ``--checkpoint``) in the loop
 ``ib-eval`` uses, for ``--game-s`` simulated seconds, and samples the controller once per
 game second: the ego speed, the plan's desired speed, the stop reason (none, plan, stop
-head, collision, pedestrian) and, for a stop, which detection caused it. ``--margins S P``
-replaces the static-vehicle and pedestrian box margins of the controller for the run.
+head, collision, pedestrian) and, for a stop, which detection caused it. ``--set
+FIELD=NUMBER ...`` replaces fields of the controller's ``ControllerConfig`` for the run.
 Prints the tally and one line per sample; the route ends as ``Simulation crashed`` at the
 cut (the safety stop), which is not a fault.
 """
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import dataclasses
 import json
 import os
 import sys
@@ -28,7 +29,7 @@ from agents.interactionnet.agent import InteractionNetAgent  # noqa: E402
 from agents.interactionnet.controller import CollisionAwareController, ControllerConfig  # noqa: E402
 
 _LOG = "IB_PROBE_LOG"
-_MARGINS = "IB_PROBE_MARGINS"
+_OVERRIDES = "IB_PROBE_CONTROLLER"
 
 
 class ProbeAgent(InteractionNetAgent):
@@ -37,10 +38,9 @@ class ProbeAgent(InteractionNetAgent):
     def setup(self, path_to_conf_file):
         super().setup(path_to_conf_file)
         self.samples: list[dict] = []
-        if os.environ.get(_MARGINS):
-            static, ped = json.loads(os.environ[_MARGINS])
+        if os.environ.get(_OVERRIDES):
             self.controller = CollisionAwareController(
-                replace(ControllerConfig(), margin_static=static, margin_pedestrian=ped))
+                replace(ControllerConfig(), **json.loads(os.environ[_OVERRIDES])))
 
     def run_step(self, input_data, timestamp):
         control = super().run_step(input_data, timestamp)
@@ -73,12 +73,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--route", type=int, default=0, help="route index in the suite")
     p.add_argument("--game-s", type=float, default=40.0)
     p.add_argument("--checkpoint", help="default: the shipped checkpoint")
-    p.add_argument("--margins", nargs=2, type=float, metavar=("STATIC", "PEDESTRIAN"))
+    p.add_argument("--set", nargs="+", default=[], metavar="FIELD=NUMBER",
+                   help="ControllerConfig fields to replace for the run, e.g. margin_moving=0.25")
     args = p.parse_args(argv)
     log = Path(os.environ.get("TMPDIR", "/tmp")) / f"ib-probe-{os.getpid()}.json"
     os.environ[_LOG] = str(log)
-    if args.margins:
-        os.environ[_MARGINS] = json.dumps(args.margins)
+    fields = {f.name for f in dataclasses.fields(ControllerConfig)}
+    overrides = {}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        if key not in fields:
+            p.error(f"--set {item}: ControllerConfig has no field {key!r}")
+        try:
+            overrides[key] = json.loads(value)
+        except json.JSONDecodeError:
+            p.error(f"--set {item}: the value must be a number")
+    os.environ[_OVERRIDES] = json.dumps(overrides)
     route = load_suite(args.suite).routes[args.route]
     res = run_episode(EpisodeTask(0, 0, route), EpisodeConfig(
         agent=f"{Path(__file__).resolve()}:ProbeAgent", agent_config=args.checkpoint,

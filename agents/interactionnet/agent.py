@@ -98,10 +98,12 @@ class AgentSettings:
 _KEYS = ("checkpoint", "model_every", "det_min_score", "threads")
 
 
-def _resolve_config(path_to_conf_file: str | None) -> AgentSettings:
-    """The settings from the agent config argument (None, a ``.pt`` or a ``.json``)."""
+def _resolve_config(path_to_conf_file: str | None,
+                    default: Path = DEFAULT_CHECKPOINT) -> AgentSettings:
+    """The settings from the agent config argument (None, a ``.pt`` or a ``.json``);
+    ``default``: the checkpoint when the argument names none."""
     if path_to_conf_file is None:
-        return AgentSettings()
+        return AgentSettings(checkpoint=default)
     path = Path(path_to_conf_file)
     if path.suffix.lower() != ".json":
         return AgentSettings(checkpoint=path)
@@ -124,7 +126,7 @@ def _resolve_config(path_to_conf_file: str | None) -> AgentSettings:
             or not all(isinstance(f, (int, float)) and 0 <= f <= 1 for f in floors)):
         raise ckpt.CheckpointError(f"agent config {path}: det_min_score must be a score in "
                                    "[0, 1] or a [vehicle, pedestrian] pair of them")
-    raw = Path(conf.get("checkpoint", DEFAULT_CHECKPOINT))
+    raw = Path(conf.get("checkpoint", default))
     return AgentSettings(checkpoint=raw if raw.is_absolute() else path.parent / raw,
                          model_every=every, det_min_score=(float(floors[0]), float(floors[1])),
                          threads=threads)
@@ -137,7 +139,10 @@ class InteractionNetAgent(AutonomousAgent):
         model: the network (eval mode). config: its config.
         last_debug: the controller's last :class:`ControllerDebug`.
         model_ms: wall time of each model run, ms (for the inference benchmark).
+        default_checkpoint: used when ``--agent-config`` names none (class attribute).
     """
+
+    default_checkpoint: Path = DEFAULT_CHECKPOINT
 
     @classmethod
     def validate_setup(cls, path_to_conf_file: str | None) -> None:
@@ -147,12 +152,12 @@ class InteractionNetAgent(AutonomousAgent):
             CheckpointError: missing, corrupt or incompatible checkpoint / config.
         """
         # No torch compute here: the caller forks workers next.
-        ckpt.check_model(_resolve_config(path_to_conf_file).checkpoint)
+        ckpt.check_model(_resolve_config(path_to_conf_file, cls.default_checkpoint).checkpoint)
 
     def setup(self, path_to_conf_file: str | None) -> None:
         """Load the checkpoint; the agent stays on the SENSORS track."""
         self.track = Track.SENSORS
-        self.settings = _resolve_config(path_to_conf_file)
+        self.settings = _resolve_config(path_to_conf_file, self.default_checkpoint)
         self.model_every = self.settings.model_every
         torch.set_num_threads(self.settings.threads)
         self.model, self.checkpoint = ckpt.load_model(self.settings.checkpoint)
@@ -279,3 +284,21 @@ class _Mount:
     def __init__(self, spec: dict[str, Any]) -> None:
         for key in ("x", "y", "z", "roll", "pitch", "yaw"):
             setattr(self, key, float(spec.get(key, 0.0)))
+
+
+class InteractionNetIAgent(InteractionNetAgent):
+    """InteractionNet-I (no local transformer), shipped as ``checkpoints/cpu-I.pt``."""
+
+    default_checkpoint = DEFAULT_CHECKPOINT.with_name("cpu-I.pt")
+
+
+class InteractionNetIIAgent(InteractionNetAgent):
+    """InteractionNet-II (no global transformer), shipped as ``checkpoints/cpu-II.pt``."""
+
+    default_checkpoint = DEFAULT_CHECKPOINT.with_name("cpu-II.pt")
+
+
+class InteractionNetIIIAgent(InteractionNetAgent):
+    """InteractionNet-III (neither transformer), shipped as ``checkpoints/cpu-III.pt``."""
+
+    default_checkpoint = DEFAULT_CHECKPOINT.with_name("cpu-III.pt")

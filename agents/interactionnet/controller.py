@@ -54,6 +54,8 @@ class ControllerConfig:
             [ours; LAV's point thresholds are 2.5 m / 1.0 m].
         static_speed: mean speed (m/s) below which a prediction is static [LAV brake_speed].
         behind_skip: others starting more than this far behind the ego are ignored (m) [LAV].
+        collision_steps: only the first N waypoints of the plan and the predictions are
+            checked against each other (N / waypoint_hz seconds ahead) [ours].
         check_pedestrians: also stop for detected pedestrians, as static boxes inflated by
             ``margin_pedestrian`` (m), in the planned path [ours: the paper forecasts vehicles
             only, and a single frame gives no pedestrian velocity].
@@ -77,6 +79,7 @@ class ControllerConfig:
     margin_static: float = 0.2
     static_speed: float = 0.8
     behind_skip: float = 2.0
+    collision_steps: int = 20
     check_pedestrians: bool = True
     margin_pedestrian: float = 0.5
 
@@ -247,6 +250,7 @@ class CollisionAwareController:
             inp.plan[None], ego_yaw, ego_size, inp.others_future, other_yaw, other_size
         )  # (N, T)
         hit &= (inp.others_pose[:, 0] >= -cfg.behind_skip)[:, None]
+        hit[:, cfg.collision_steps :] = False
         if not hit.any():
             return -1, -1
         steps = np.where(hit.any(axis=1), hit.argmax(axis=1), t)  # first hit per vehicle

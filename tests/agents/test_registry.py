@@ -27,7 +27,8 @@ class NotAnAgent:
 
 
 def test_builtin_names_are_lazy_import_paths():
-    assert agent_names() == ("expert", "rule-based", "interactionnet")
+    assert agent_names() == ("expert", "rule-based", "interactionnet", "interactionnet-I",
+                             "interactionnet-II", "interactionnet-III")
     assert all(":" in target for target in AGENTS.values())
 
 

@@ -71,6 +71,28 @@ def test_agent_config_values_are_checked(tmp_path, conf, words):
         InteractionNetAgent.validate_setup(str(path))
 
 
+def test_each_ablation_agent_loads_its_own_checkpoint(tiny, tmp_path):
+    from agents.registry import resolve_agent
+
+    names = {"interactionnet": "cpu.pt", "interactionnet-I": "cpu-I.pt",
+             "interactionnet-II": "cpu-II.pt", "interactionnet-III": "cpu-III.pt"}
+    for name, file in names.items():
+        cls = resolve_agent(name)
+        assert cls.default_checkpoint.name == file
+        if cls.default_checkpoint.is_file():  # shipped: it holds that variant
+            meta = ckpt.check_model(cls.default_checkpoint)
+            suffix = name.removeprefix("interactionnet")
+            assert meta["config"]["name"] == f"cpu{suffix}"
+    conf = tmp_path / "agent.json"  # a config without a checkpoint keeps the class default
+    conf.write_text(json.dumps({"threads": 1}))
+    cls = resolve_agent("interactionnet-II")
+    if not cls.default_checkpoint.is_file():
+        with pytest.raises(ckpt.CheckpointError, match="cpu-II.pt does not exist"):
+            cls.validate_setup(str(conf))
+    else:
+        cls.validate_setup(str(conf))
+
+
 def test_agent_config_sets_floors_and_threads(tiny, tmp_path):
     model = _save_tiny(tiny, tmp_path / "m.pt")
     path = tmp_path / "agent.json"

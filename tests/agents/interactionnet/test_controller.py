@@ -70,6 +70,18 @@ def test_crossing_prediction_forces_a_stop():
     validate_control(control)
 
 
+def test_collisions_beyond_the_checked_horizon_are_ignored():
+    # The crossing of the test above meets the ego at step 10 (index 9 or so): a 6-step
+    # horizon (1.5 s) does not see it, a 12-step one does.
+    crossing = np.stack([np.full(T, 20.0), -20.0 + SPEED * STEPS], -1)
+    plan = _plan([crossing], [(20.0, -20.0, math.pi / 2)])
+    short = CollisionAwareController(dataclasses.replace(ControllerConfig(), collision_steps=6))
+    _, debug = short.step(plan, 7.0, 3)
+    assert debug.stop_reason is StopReason.NONE and debug.collision_with == -1
+    longer = CollisionAwareController(dataclasses.replace(ControllerConfig(), collision_steps=12))
+    assert longer.step(plan, 7.0, 3)[1].stop_reason is StopReason.COLLISION
+
+
 def test_parallel_prediction_does_not_stop():
     # Same speed in the next lane, 3.5 m to the right, 5 m ahead: never overlapping.
     parallel = np.stack([5.0 + SPEED * STEPS, np.full(T, 3.5)], -1)
