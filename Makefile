@@ -16,8 +16,10 @@ $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/pip install -q -e '.[test]'
 	touch $(STAMP)
 
+# The shipped InteractionNet checkpoint on the smoke suite (about 5 min on 2 cores);
+# AGENT=expert make eval is the 10-second privileged run.
 eval: $(STAMP)
-	$(BIN)/ib-eval --suite smoke --agent $${AGENT:-expert}
+	$(BIN)/ib-eval --suite smoke --agent $${AGENT:-interactionnet} --workers 2
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -157,7 +157,7 @@ def _records(out: Path, strip_wall: bool = True) -> list[dict]:
 
 
 def test_smoke_suite_subprocess_writes_valid_files(tmp_path):
-    """``ib-eval --suite smoke --agent expert``, as ``make eval`` runs it."""
+    """``ib-eval --suite smoke --agent expert``, as ``AGENT=expert make eval`` runs it."""
     from metrics.io import read_run
     from metrics.records import RouteStatus
 
