@@ -71,26 +71,22 @@ def test_agent_config_values_are_checked(tmp_path, conf, words):
         InteractionNetAgent.validate_setup(str(path))
 
 
-def test_each_ablation_agent_loads_its_own_checkpoint(tiny, tmp_path):
+def test_each_ablation_agent_loads_its_own_shipped_checkpoint(tmp_path):
     from agents.registry import resolve_agent
 
-    names = {"interactionnet": "cpu.pt", "interactionnet-I": "cpu-I.pt",
-             "interactionnet-II": "cpu-II.pt", "interactionnet-III": "cpu-III.pt"}
-    for name, file in names.items():
-        cls = resolve_agent(name)
-        assert cls.default_checkpoint.name == file
-        if cls.default_checkpoint.is_file():  # shipped: it holds that variant
-            meta = ckpt.check_model(cls.default_checkpoint)
-            suffix = name.removeprefix("interactionnet")
-            assert meta["config"]["name"] == f"cpu{suffix}"
+    for suffix in ("", "-I", "-II", "-III"):
+        cls = resolve_agent(f"interactionnet{suffix}")
+        assert cls.default_checkpoint.name == f"cpu{suffix}.pt"
+        meta = ckpt.check_model(cls.default_checkpoint)  # shipped, and holds that variant
+        assert meta["config"]["name"] == f"cpu{suffix}"
+        assert meta["config"]["use_local_transformer"] == (suffix in ("", "-II"))
+        assert meta["config"]["use_global_transformer"] == (suffix in ("", "-I"))
     conf = tmp_path / "agent.json"  # a config without a checkpoint keeps the class default
+    conf.write_text(json.dumps({"checkpoint": "missing.pt"}))
+    with pytest.raises(ckpt.CheckpointError, match="missing.pt does not exist"):
+        resolve_agent("interactionnet-II").validate_setup(str(conf))
     conf.write_text(json.dumps({"threads": 1}))
-    cls = resolve_agent("interactionnet-II")
-    if not cls.default_checkpoint.is_file():
-        with pytest.raises(ckpt.CheckpointError, match="cpu-II.pt does not exist"):
-            cls.validate_setup(str(conf))
-    else:
-        cls.validate_setup(str(conf))
+    resolve_agent("interactionnet-II").validate_setup(str(conf))
 
 
 def test_agent_config_sets_floors_and_threads(tiny, tmp_path):
