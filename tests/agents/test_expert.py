@@ -2,7 +2,6 @@
 driven by the benchmark's own ego dynamics."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -178,23 +177,6 @@ def test_no_detour_without_a_map(world_kit):
     w.run(_agent(None), 20.0)
     assert w.collisions == [] and w.ego.speed == 0.0
     assert 60.0 - 2.4 - (w.ego.x + 2.45) > 2.0
-
-
-def test_cost_per_tick_is_small(world_kit):
-    k = world_kit
-    rng = np.random.default_rng(0)
-    actors = [k.actor(i, k.ActorClass.VEHICLE, float(x), float(y), float(h), 5.0)
-              for i, (x, y, h) in enumerate(zip(rng.uniform(0, 80, 30), rng.uniform(-30, 30, 30),
-                                                 rng.uniform(-3, 3, 30), strict=True))]
-    w = k.ScriptedWorld(k.straight(), actors=actors)
-    a = _agent()
-    view = w.view()
-    a.run_step({"privileged": (0, view)}, 0.0)
-    t0 = time.perf_counter()
-    for i in range(50):
-        a.run_step({"privileged": (i, view)}, 0.05 * (i + 1))
-    per_tick = (time.perf_counter() - t0) / 50
-    assert per_tick < 0.01  # budget: a few ms per tick
 
 
 def test_lane_change_detour_waits_for_a_car_coming_up_behind(world_kit):

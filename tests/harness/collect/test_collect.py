@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 import torch
 
-from agents.interactionnet.agent import InteractionNetAgent
+from agents.interactionnet.agent import DEFAULT_DET_MIN_SCORE, InteractionNetAgent
 from agents.interactionnet.config import CPU
 from agents.interactionnet.dataset import InteractionNetDataset, camera_projections, collate_fn
 from agents.interactionnet.train import ORDER, TrainSettings, train
@@ -114,7 +114,9 @@ def test_train_each_stage_then_drive(collected, tmp_path):
     conf.write_text(json.dumps({"checkpoint": str(final), "model_every": 1}))
     agent = InteractionNetAgent()
     agent.setup(str(conf))
-    assert agent.config == TINY and agent.checkpoint["stages_done"] == [s.value for s in ORDER]
+    # The agent drives with its own detection floors; everything else is the trained config.
+    assert agent.config == replace(TINY, det_min_score=DEFAULT_DET_MIN_SCORE)
+    assert agent.checkpoint["stages_done"] == [s.value for s in ORDER]
     _drive(agent, ticks=3)
     assert len(agent.model_ms) == 3
 
