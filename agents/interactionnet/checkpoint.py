@@ -141,3 +141,35 @@ def load_model(path: str | Path, model_cls: Any = None) -> tuple[Any, dict[str, 
     _fit(model, data, path)
     model.eval()
     return model, data
+
+
+_VARIANT_FIELDS = ("name", "use_local_transformer", "use_global_transformer")
+_TRANSFORMERS = ("jpp.local.", "jpp.global_.")
+
+
+def load_variant(path: str | Path, config: InteractionNetConfig, model_cls: Any = None) -> Any:
+    """A model of ``config`` (train mode) with the weights of checkpoint ``path``.
+
+    ``path`` may hold another variant (full / I / II / III) of the same preset: the weights
+    of transformers that ``config`` lacks are dropped, and transformers that the checkpoint
+    lacks keep their fresh initialisation. That is how the ablations share the perception
+    stage of the full model (``ib-train --init``; docs/interactionnet.md).
+
+    Raises:
+        CheckpointError: unreadable, another preset, or other weights that do not fit.
+    """
+    if model_cls is None:
+        from .model import InteractionNet as model_cls
+    data = load(path)
+    other = config_from_dict(data["config"])
+    same = {f: getattr(config, f) for f in _VARIANT_FIELDS}
+    if dataclasses.replace(other, **same) != config:
+        raise CheckpointError(f"--init {path} has another config than the preset")
+    model = model_cls(config)
+    own = model.state_dict()
+    odd = [k for k in set(data["model"]) ^ set(own) if not k.startswith(_TRANSFORMERS)]
+    if odd:
+        raise CheckpointError(f"--init {path}: weights do not fit the config ({sorted(odd)[0]})")
+    kept = {k: v for k, v in data["model"].items() if k in own}
+    _fit(model, {"model": {**own, **kept}}, path)
+    return model

@@ -26,7 +26,7 @@ import enum
 import os
 import sys
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import NoReturn
 
@@ -230,7 +230,7 @@ def train(config: InteractionNetConfig, data: Path, out: Path, settings: TrainSe
             start_epoch = int(resumed["epoch"])
         torch.set_rng_state(resumed["rng"])
     elif init is not None:
-        model = init_model(init, config)
+        model = ckpt.load_variant(init, config, InteractionNet)
     out.mkdir(parents=True, exist_ok=True)
     logger = Logger(out)
     state = {"step": payload["step"], "epoch": 0, "t0": time.perf_counter()}
@@ -282,41 +282,6 @@ def train(config: InteractionNetConfig, data: Path, out: Path, settings: TrainSe
     final = out / "model.pt"
     ckpt.save(final, ckpt.export(payload))
     return final
-
-
-_VARIANT_FIELDS = ("name", "use_local_transformer", "use_global_transformer")
-_TRANSFORMERS = ("jpp.local.", "jpp.global_.")
-
-
-def init_model(init: Path, config: InteractionNetConfig) -> InteractionNet:
-    """A model of ``config`` with the weights of ``init``.
-
-    ``init`` may be another variant (full / I / II / III) of the same preset: the weights
-    of transformers that ``config`` lacks are dropped, and transformers that ``init`` lacks
-    keep their fresh initialisation. That is how the ablations share the perception stage
-    of the full model (docs/interactionnet.md).
-
-    Raises:
-        checkpoint.CheckpointError: unreadable, or another preset.
-    """
-    data = ckpt.load(init)
-    other = ckpt.config_from_dict(data["config"])
-    if replace(other, **{f: getattr(config, f) for f in _VARIANT_FIELDS}) != config:
-        raise ckpt.CheckpointError(f"--init {init} has another config than the preset")
-    model = InteractionNet(config)
-    own = model.state_dict()
-    weights = {k: v for k, v in data["model"].items() if k in own}
-    dropped = [k for k in data["model"] if k not in own]
-    fresh = [k for k in own if k not in weights]
-    if not all(k.startswith(_TRANSFORMERS) for k in dropped + fresh):
-        raise ckpt.CheckpointError(f"--init {init}: weights do not fit the config")
-    try:
-        model.load_state_dict({**own, **weights})
-    except RuntimeError as e:
-        first = str(e).strip().splitlines()[0]
-        raise ckpt.CheckpointError(f"--init {init}: weights do not fit ({first[:160]})"
-                                   ) from None
-    return model
 
 
 def stage_loss_name(stage: Stage) -> str:

@@ -14,7 +14,6 @@ from agents.interactionnet.train import (
     ORDER,
     Stage,
     TrainSettings,
-    init_model,
     main,
     set_mode,
     stage_parameters,
@@ -82,14 +81,14 @@ def test_an_ablation_starts_from_the_full_models_perception(tiny, data, tmp_path
     train(tiny, data, out, _settings((Stage.PERCEPTION,), (1,)), quiet=True)
     full = ckpt.load(out / "perception.pt")["model"]
     config = ablation(tiny, variant)
-    model = init_model(out / "perception.pt", config)
+    model = ckpt.load_variant(out / "perception.pt", config)
     own = model.state_dict()
     assert model.config == config
     for k, v in own.items():  # every weight of the ablation comes from the full model
         assert k in full and torch.equal(v, full[k]), k
     gone = {k.split(".")[1] for k in full if k not in own}
     assert gone == {"I": {"local"}, "II": {"global_"}, "III": {"local", "global_"}}[variant.value]
-    back = init_model(out / "perception.pt", tiny)  # and the full model from itself
+    back = ckpt.load_variant(out / "perception.pt", tiny)  # and the full model from itself
     assert all(torch.equal(v, full[k]) for k, v in back.state_dict().items())
 
 
@@ -97,7 +96,7 @@ def test_init_refuses_another_preset(tiny, data, tmp_path):
     out = tmp_path / "full"
     train(tiny, data, out, _settings((Stage.PERCEPTION,), (1,)), quiet=True)
     with pytest.raises(ckpt.CheckpointError, match="another config"):
-        init_model(out / "perception.pt", replace(tiny, embed_dim=tiny.embed_dim * 2))
+        ckpt.load_variant(out / "perception.pt", replace(tiny, embed_dim=tiny.embed_dim * 2))
 
 
 def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsys):
