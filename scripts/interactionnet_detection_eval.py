@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -67,9 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     model, _ = load_model(args.checkpoint, InteractionNet)
     cfg = model.config
-    # Score everything above the lowest floor: decode with a low model floor.
-    from dataclasses import replace
-    low = replace(cfg, det_min_score=min(FLOORS))
+    low = replace(cfg, det_min_score=min(FLOORS))  # decode down to the lowest floor
     ds = InteractionNetDataset(args.data, cfg, require_full_future=False)
     stats = {c: {f: np.zeros(5) for f in FLOORS} for c in DetClass}  # tp fp gt fp_path gt_path
     yaw_err: list[float] = []
