@@ -158,7 +158,6 @@ class InteractionNetAgent(AutonomousAgent):
         """Load the checkpoint; the agent stays on the SENSORS track."""
         self.track = Track.SENSORS
         self.settings = _resolve_config(path_to_conf_file, self.default_checkpoint)
-        self.model_every = self.settings.model_every
         torch.set_num_threads(self.settings.threads)
         self.model, self.checkpoint = ckpt.load_model(self.settings.checkpoint)
         self.model.config = dataclasses.replace(self.model.config,
@@ -180,7 +179,7 @@ class InteractionNetAgent(AutonomousAgent):
         """The InteractionNet rig (3 RGB cameras, LiDAR, GNSS, IMU, speedometer)."""
         from harness.sensors.specs import default_interactionnet_sensors
 
-        every = getattr(self, "model_every", 2)
+        every = getattr(self, "settings", AgentSettings()).model_every  # before setup: default
         specs = default_interactionnet_sensors()
         for s in specs:  # the cameras render only as often as the model reads them
             if s["type"] == "sensor.camera.rgb":
