@@ -103,10 +103,19 @@ def _check_identity(spec: RunSpec) -> None:
             theirs = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError) as e:
             raise ResumeError(f"--resume: {path} is unreadable ({e})") from None
-        diff = sorted(k for k in ours if theirs.get(k) != ours[k])
+        diff = sorted(k for k in ours if k != "repetitions" and theirs.get(k) != ours[k])
+        if _fewer_repetitions(theirs.get("repetitions"), spec.repetitions):
+            diff.append("repetitions")  # more is fine: the finished ones stay valid
         if diff:
             raise ResumeError(f"--resume: {spec.out_dir} was run with other "
                               f"{', '.join(diff)}; use the same options or another --out")
+
+
+def _fewer_repetitions(theirs: object, ours: int) -> bool:
+    """True unless ``ours`` keeps every repetition of ``theirs``. A record depends on its
+    repetition index (seed ``route.seed + k``), not on the run's count, so a resume may add
+    repetitions: ``--repetitions 3 --resume`` over a 1-repetition run drives k = 1, 2 only."""
+    return not isinstance(theirs, int) or ours < theirs
 
 
 def plan_tasks(suite: Suite, repetitions: int) -> list[EpisodeTask]:
@@ -126,12 +135,15 @@ def _resumed(spec: RunSpec, tasks: list[EpisodeTask]) -> dict[tuple[int, int], R
         results, meta = read_run(spec.out_dir)
     except LeaderboardFormatError as e:
         raise ResumeError(f"--resume: {e}") from None
-    theirs = (meta.agent, meta.suite, meta.profile, meta.repetitions, meta.total_routes)
-    ours = (spec.agent_name, spec.suite.name, spec.profile, spec.repetitions, spec.total)
-    if theirs != ours:
-        names = ("agent", "suite", "profile", "repetitions", "records")
-        diff = "; ".join(f"{n} {a!r} there, {b!r} now" for n, a, b in zip(names, theirs, ours)
-                         if a != b)
+    theirs = (meta.agent, meta.suite, meta.profile, meta.repetitions,
+              meta.total_routes // max(1, meta.repetitions))
+    ours = (spec.agent_name, spec.suite.name, spec.profile, spec.repetitions,
+            spec.total // spec.repetitions)
+    names = ("agent", "suite", "profile", "repetitions", "routes")
+    bad = [(n, a, b) for n, a, b in zip(names, theirs, ours)
+           if (_fewer_repetitions(a, b) if n == "repetitions" else a != b)]
+    if bad:
+        diff = "; ".join(f"{n} {a!r} there, {b!r} now" for n, a, b in bad)
         raise ResumeError(f"--resume: {where} holds another run ({diff}); use another --out "
                           "or the same options")
     by_name = {(t.route.route_id, t.repetition): t.key for t in tasks}

@@ -154,3 +154,26 @@ def test_resume_refuses_other_options(tmp_path):
         run_suite(other_routes, work_fn=fake_work)
     outcome = run_suite(_spec(tmp_path, resume=True), work_fn=fake_work)  # same: fine
     assert outcome.kept == 8
+
+
+def test_resume_with_more_repetitions_drives_only_the_new_ones(tmp_path):
+    one = run_suite(_spec(tmp_path, reps=1), work_fn=fake_work)
+    ran = []
+    three = run_suite(_spec(tmp_path, resume=True, reps=3),
+                      on_result=lambda task, result: ran.append(task.key), work_fn=fake_work)
+    assert three.kept == 4 and sorted(k for _, k in ran) == [1] * 4 + [2] * 4
+    fresh = run_suite(_spec(tmp_path / "fresh", reps=3), work_fn=fake_work)
+    assert three.results == fresh.results  # same records as a 3-repetition run
+    assert all(r in three.results for r in one.results)
+    results, meta = read_run(tmp_path)
+    assert meta.repetitions == 3 and meta.total_routes == 12 and len(results) == 12
+    assert json.loads((tmp_path / "ib-eval.json").read_text())["repetitions"] == 3
+
+
+def test_resume_refuses_fewer_repetitions(tmp_path):
+    run_suite(_spec(tmp_path, reps=2), work_fn=fake_work)
+    with pytest.raises(ResumeError, match="was run with other repetitions"):
+        run_suite(_spec(tmp_path, resume=True, reps=1), work_fn=fake_work)
+    (tmp_path / "ib-eval.json").unlink()  # the records' own metadata refuses it too
+    with pytest.raises(ResumeError, match="repetitions 2 there, 1 now"):
+        run_suite(_spec(tmp_path, resume=True, reps=1), work_fn=fake_work)
