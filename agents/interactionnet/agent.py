@@ -11,7 +11,8 @@ with), nothing privileged. Each tick:
    default 2: 10 Hz, the LiDAR's rate, so the cameras render only when the model reads
    them; the first tick always), the model runs on the images (resized to
    ``image_hw``), the LiDAR in the ego frame, the camera projections, command, target
-   and speed; its plan and predictions are kept in the world frame;
+   and speed (without the BEV map head, which only trains); its plan and predictions are
+   kept in the world frame;
 3. every tick, the kept plan and predictions are moved into the current ego frame and the
    collision-aware controller (:mod:`.controller`) gives the control.
 
@@ -231,7 +232,8 @@ class InteractionNetAgent(AutonomousAgent):
     def _run_model(self, input_data, pose, command, target, speed, timestamp) -> None:
         t0 = time.perf_counter()
         with torch.no_grad():
-            out, _ = self.model(self._model_input(input_data, command, target, speed))
+            out, _ = self.model(self._model_input(input_data, command, target, speed),
+                                run_bev_seg=False)  # the BEV map trains; it does not drive
         self.model_ms.append((time.perf_counter() - t0) * 1000.0)
         p = PlanForControl.from_output(out)
         self._kept = {"pose": pose, "plan": p}

@@ -162,7 +162,8 @@ def test_a_few_ticks_in_the_world(tiny, tmp_path):
     plan = world_plan(world.route)
     gps = gps_plan(plan, lambda x, y, z: dict(zip(("lat", "lon", "z"), world_to_gnss(x, y, z))))
     agent.set_global_plan(gps, plan)
-    published, image_frames = [], []
+    published, image_frames, bev_calls = [], [], []
+    agent.model.bev_head.register_forward_hook(lambda *a: bev_calls.append(1))
     for _ in range(4):
         data = rig.render(state)
         image_frames.append(data["rgb_front"][0])
@@ -173,6 +174,7 @@ def test_a_few_ticks_in_the_world(tiny, tmp_path):
             agent.predictions = None
         state = world.step(control)
     assert len(agent.model_ms) == 2  # model every 2 ticks, controller every tick
+    assert not bev_calls  # the BEV map is a training head: driving skips it
     # The cameras render at the model's rate (sensor_tick 0.1 s): each image serves 2 ticks.
     assert image_frames[0] == image_frames[1] != image_frames[2] == image_frames[3]
     assert len(published) == 2
@@ -189,7 +191,7 @@ class _StraightModel(torch.nn.Module):
         super().__init__()
         self.config, self.crossing = config, crossing
 
-    def forward(self, batch):
+    def forward(self, batch, run_bev_seg=True):
         from types import SimpleNamespace
 
         t = self.config.num_waypoints
