@@ -8,9 +8,11 @@ every ``--every``-th frame of an ``ib-collect`` directory and matches its detect
 the recorded boxes of the same class, greedily by score, within ``--match-m`` metres of
 centre distance (nuScenes-style matching; one box matches at most one detection). Prints,
 per class and per score floor, precision, recall and false positives per frame, over the
-whole grid and in the ego's path (0 <= x <= 40 m, |y| <= 3 m), and the median yaw error
-of matched vehicles. Use it on routes the model was not trained on: the controller's
-confidence floors (``ControllerConfig``) were read off this table.
+whole grid and in the ego's path (0 <= x <= 40 m, |y| <= 3 m), the median yaw error of
+matched vehicles (modulo pi: the box's axis) and the share of them whose heading is flipped
+(more than pi/2 off: the forecaster then drives the car backwards), over all of them and
+in the path. Use it on routes the model was not trained on: the agent's confidence floors
+were read off this table.
 """
 
 from __future__ import annotations
@@ -50,6 +52,11 @@ def in_path(xy: np.ndarray) -> np.ndarray:
     return (xy[:, 0] >= 0) & (xy[:, 0] <= 40) & (np.abs(xy[:, 1]) <= 3)
 
 
+def heading_error(det_yaw: np.ndarray, gt_yaw: np.ndarray) -> np.ndarray:
+    """|det - gt| wrapped to [0, pi] (rad); above pi / 2 the heading is flipped."""
+    return np.abs((det_yaw - gt_yaw + np.pi) % (2 * np.pi) - np.pi)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Evaluate and print the table."""
     from agents.interactionnet.checkpoint import load_model
@@ -71,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     low = replace(cfg, det_min_score=min(FLOORS))  # decode down to the lowest floor
     ds = InteractionNetDataset(args.data, cfg, require_full_future=False)
     stats = {c: {f: np.zeros(5) for f in FLOORS} for c in DetClass}  # tp fp gt fp_path gt_path
-    yaw_err: list[float] = []
+    yaw_err: list[float] = []  # heading errors of matched vehicles, rad in [0, pi]
+    yaw_in_path: list[bool] = []  # whether each of them is in the ego's path
     frames = range(0, len(ds), args.every)
     with torch.no_grad():
         for i in frames:
@@ -93,9 +101,8 @@ def main(argv: list[str] | None = None) -> int:
                     s += [tp.sum(), (~tp).sum(), len(g), (~tp & in_path(boxes[k, :2])).sum(),
                           in_path(g[:, :2]).sum()]
                     if c is DetClass.VEHICLE and f == 0.3:
-                        dy = boxes[k][tp, 2] - g[m[tp], 2]
-                        dy = np.abs((dy + np.pi / 2) % np.pi - np.pi / 2)  # box yaw mod pi
-                        yaw_err.extend(dy.tolist())
+                        yaw_err.extend(heading_error(boxes[k][tp, 2], g[m[tp], 2]).tolist())
+                        yaw_in_path.extend(in_path(g[m[tp], :2]).tolist())
     n = len(frames)
     print(f"{args.data}: {n} frames, checkpoint {args.checkpoint}, match {args.match_m} m")
     print("class       floor  precision  recall  FP/frame  FP-in-path/frame  GT-in-path/frame")
@@ -107,8 +114,15 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{c.name.lower():<11} {f:>5.1f}  {prec:>9.3f}  {rec:>6.3f}  {fp / n:>8.2f}"
                   f"  {fpp / n:>16.3f}  {gp / n:>16.3f}")
     if yaw_err:
+        err = np.array(yaw_err)
+        axis = np.minimum(err, np.pi - err)  # box yaw mod pi
         print(f"vehicle yaw error (matched, floor 0.3, mod pi): median "
-              f"{np.median(yaw_err):.3f} rad, p90 {np.percentile(yaw_err, 90):.3f} rad")
+              f"{np.median(axis):.3f} rad, p90 {np.percentile(axis, 90):.3f} rad")
+        for where, sel in (("all", np.ones(err.size, bool)), ("in path", np.array(yaw_in_path))):
+            flips = err[sel] > np.pi / 2
+            share = 100 * flips.mean() if flips.size else 0.0
+            print(f"vehicle heading flipped (matched, floor 0.3, > pi/2 off), {where}: "
+                  f"{flips.sum()} of {flips.size} ({share:.1f} %)")
     return 0
 
 

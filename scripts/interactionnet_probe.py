@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import dataclasses
 import json
 import os
 import sys
@@ -26,7 +25,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from agents.interactionnet.agent import InteractionNetAgent  # noqa: E402
-from agents.interactionnet.controller import CollisionAwareController, ControllerConfig  # noqa: E402
+from agents.interactionnet.controller import (  # noqa: E402
+    CollisionAwareController,
+    ControllerConfig,
+    config_overrides,
+)
 
 _LOG = "IB_PROBE_LOG"
 _OVERRIDES = "IB_PROBE_CONTROLLER"
@@ -78,16 +81,10 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     log = Path(os.environ.get("TMPDIR", "/tmp")) / f"ib-probe-{os.getpid()}.json"
     os.environ[_LOG] = str(log)
-    fields = {f.name for f in dataclasses.fields(ControllerConfig)}
-    overrides = {}
-    for item in args.set:
-        key, _, value = item.partition("=")
-        if key not in fields:
-            p.error(f"--set {item}: ControllerConfig has no field {key!r}")
-        try:
-            overrides[key] = json.loads(value)
-        except json.JSONDecodeError:
-            p.error(f"--set {item}: the value must be a number")
+    try:
+        overrides = config_overrides(args.set)
+    except ValueError as e:
+        p.error(f"--set {e}")
     os.environ[_OVERRIDES] = json.dumps(overrides)
     route = load_suite(args.suite).routes[args.route]
     res = run_episode(EpisodeTask(0, 0, route), EpisodeConfig(

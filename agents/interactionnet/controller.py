@@ -17,7 +17,9 @@ Frames: ego frame x forward, y right (m); ``steer > 0`` steers right (CARLA).
 
 from __future__ import annotations
 
+import dataclasses
 import enum
+import json
 import math
 from dataclasses import dataclass, field
 
@@ -82,6 +84,25 @@ class ControllerConfig:
     collision_steps: int = 20
     check_pedestrians: bool = True
     margin_pedestrian: float = 0.5
+
+
+def config_overrides(items: list[str]) -> dict[str, object]:
+    """``["FIELD=VALUE", ...]`` (VALUE as JSON) -> fields to ``replace`` in a ControllerConfig.
+
+    Raises:
+        ValueError: an unknown field or a value that is not JSON (one-line message).
+    """
+    fields = {f.name for f in dataclasses.fields(ControllerConfig)}
+    out: dict[str, object] = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        if key not in fields:
+            raise ValueError(f"{item}: ControllerConfig has no field {key!r}")
+        try:
+            out[key] = json.loads(value)
+        except json.JSONDecodeError:
+            raise ValueError(f"{item}: the value must be a JSON number or list") from None
+    return out
 
 
 class StopReason(enum.Enum):

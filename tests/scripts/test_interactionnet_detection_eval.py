@@ -29,3 +29,10 @@ def test_the_higher_score_takes_the_shared_box_and_far_ones_miss():
 def test_path_corridor_is_ahead_and_within_3_m():
     xy = np.array([[0.0, 0.0], [40.0, 3.0], [40.1, 0.0], [-0.1, 0.0], [20.0, -3.1]])
     np.testing.assert_array_equal(det_eval.in_path(xy), [True, True, False, False, False])
+
+
+def test_heading_error_wraps_and_tells_a_flip_from_an_axis_error():
+    det = np.array([0.1, np.pi - 0.1, -np.pi + 0.05, 3.0])
+    gt = np.array([-0.1, -np.pi + 0.1, np.pi - 0.05, 3.0 - np.pi])
+    np.testing.assert_allclose(det_eval.heading_error(det, gt), [0.2, 0.2, 0.1, np.pi])
+    assert (det_eval.heading_error(det, gt) > np.pi / 2).tolist() == [False] * 3 + [True]
