@@ -92,7 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     ds = InteractionNetDataset(args.data, model.config, require_full_future=False)
     tally: Counter[str] = Counter()
     steps: dict[str, list[int]] = {c: [] for c in CLASSES}
-    expert_speed: dict[str, list[float]] = {c: [] for c in CLASSES}
+    expert_speed: dict[str, list[float]] = {c: [] for c in CLASSES}  # m/s at the frame
+    plan_speed: dict[str, list[float]] = {c: [] for c in CLASSES}  # mean planned m/s
     expert_hits = 0  # frames where the expert's own recorded future fails the check
     frames = range(0, len(ds), args.every)
     with torch.no_grad():
@@ -110,15 +111,19 @@ def main(argv: list[str] | None = None) -> int:
             tally[kind] += 1
             steps[kind].append(step)
             expert_speed[kind].append(float(batch.speed[0]))
+            path = np.concatenate([np.zeros((1, 2)), pred.plan])
+            plan_speed[kind].append(float(np.linalg.norm(np.diff(path, axis=0), axis=1).mean()
+                                          * model.config.waypoint_hz))
     n = len(frames)
     print(f"{args.data}: {n} frames, checkpoint {args.checkpoint}, floors "
           f"{DEFAULT_DET_MIN_SCORE}, controller overrides {config_overrides(args.set)}")
-    print("class                  frames   share  median hit step  expert speed m/s (mean)")
+    print("class                  frames   share  median hit step  mean speed m/s: expert  plan")
     for c in CLASSES:
         k = tally[c]
         hit = f"{np.median(steps[c]):.0f}" if k and c not in ("clear", "missed") else "-"
         v = f"{np.mean(expert_speed[c]):.2f}" if k else "-"
-        print(f"{c:<22} {k:>6}  {100 * k / max(n, 1):>5.1f} %  {hit:>15}  {v:>23}")
+        w = f"{np.mean(plan_speed[c]):.2f}" if k else "-"
+        print(f"{c:<22} {k:>6}  {100 * k / max(n, 1):>5.1f} %  {hit:>15}  {v:>22}  {w:>4}")
     print(f"the expert's recorded future fails the same check against the recorded vehicles "
           f"on {expert_hits} of {n} frames ({100 * expert_hits / max(n, 1):.1f} %)")
     return 0
