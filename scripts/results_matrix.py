@@ -4,7 +4,8 @@
         --agents expert rule-based interactionnet --repetitions 3 --workers 2
 
 Each (suite, agent) pair is one ``ib-eval`` run in ``results/matrix/<suite>/<agent>/``
-(``--resume``d when it exists, so an interrupted matrix continues). Then ``ib-report``
+(``--resume``d when it exists, so an interrupted matrix continues, and a run of fewer
+repetitions only drives the new ones). Then ``ib-report``
 merges every run directory under ``results/matrix`` into
 ``docs/results/leaderboard.{csv,md,png}``, and the markdown table is copied into
 ``docs/results.md`` between ``<!-- results:begin -->`` and ``<!-- results:end -->``,
