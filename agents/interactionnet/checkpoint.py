@@ -9,7 +9,9 @@ A checkpoint is a dict::
     stage: last trained stage, epoch: epochs done in it, stages_done: [...],
     step: optimiser steps so far, manifest: the data's manifest summary,
     train: the training settings, history: per-epoch losses (plain floats),
-    optimizer / scheduler / rng: only in resumable checkpoints (``last.pt``).
+    optimizer / scheduler / rng: only in resumable checkpoints (``last.pt``),
+    init: the ``--init`` checkpoint a run started from, whose stages_done, step and history
+    (each row marked ``init``) it carries on.
 
 The exported model file (``export``) keeps config, model, manifest, train and history:
 what the agent needs and what says where it came from.

@@ -229,8 +229,12 @@ def train(config: InteractionNetConfig, data: Path, out: Path, settings: TrainSe
             start_stage = names.index(resumed["stage"])
             start_epoch = int(resumed["epoch"])
         torch.set_rng_state(resumed["rng"])
-    elif init is not None:
+    elif init is not None:  # the new run goes on from init's lineage: its stages and history
         model = ckpt.load_variant(init, config, InteractionNet)
+        parent = ckpt.load(init)
+        payload.update(init=str(init), stages_done=list(parent.get("stages_done", [])),
+                       history=[{**h, "init": str(init)} for h in parent.get("history", [])],
+                       step=int(parent.get("step", 0)))
     out.mkdir(parents=True, exist_ok=True)
     logger = Logger(out)
     state = {"step": payload["step"], "epoch": 0, "t0": time.perf_counter()}

@@ -92,6 +92,18 @@ def test_an_ablation_starts_from_the_full_models_perception(tiny, data, tmp_path
     assert all(torch.equal(v, full[k]) for k, v in back.state_dict().items())
 
 
+def test_a_run_from_init_carries_its_lineage(tiny, data, tmp_path):
+    full = tmp_path / "full"
+    train(tiny, data, full, _settings((Stage.PERCEPTION,), (1,)), quiet=True)
+    out = tmp_path / "I"
+    train(ablation(tiny, Ablation.I), data, out, _settings((Stage.JPP,), (1,)), quiet=True,
+          init=full / "perception.pt")
+    meta = ckpt.load(out / "jpp.pt")
+    assert meta["stages_done"] == ["perception", "jpp"] and meta["step"] == 2
+    assert [(h["stage"], h.get("init")) for h in meta["history"]] == [
+        ("perception", str(full / "perception.pt")), ("jpp", None)]
+
+
 def test_init_refuses_another_preset(tiny, data, tmp_path):
     out = tmp_path / "full"
     train(tiny, data, out, _settings((Stage.PERCEPTION,), (1,)), quiet=True)
