@@ -42,6 +42,13 @@ def _eval(suite: str, agent: str, reps: int, workers: int) -> tuple[list[str], f
     return cmd, time.perf_counter() - start
 
 
+def _shown(arg: str) -> str:
+    """One argument as the docs show it: tools by name, paths relative to the repository."""
+    if arg.startswith(str(BIN)):
+        return Path(arg).name
+    return str(Path(arg).relative_to(ROOT)) if arg.startswith(str(ROOT)) else arg
+
+
 def _write_doc(table: str, lines: list[str]) -> None:
     text = DOC.read_text(encoding="utf-8")
     if BEGIN not in text or END not in text:
@@ -70,8 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         for suite in args.suites:
             for agent in args.agents:
                 cmd, wall = _eval(suite, agent, args.repetitions, args.workers)
-                shown = " ".join(str(Path(c).relative_to(ROOT)) if c.startswith(str(ROOT))
-                                 else c for c in cmd).replace(".venv/bin/", "")
+                shown = " ".join(_shown(c) for c in cmd)
                 done[f"{suite}/{agent}"] = f"- `{shown}`: {wall:.0f} s"
                 print(done[f"{suite}/{agent}"], flush=True)
                 log.write_text("".join(f"{k}\t{v}\n" for k, v in sorted(done.items())))

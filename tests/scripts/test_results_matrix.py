@@ -32,3 +32,10 @@ def test_a_doc_without_markers_is_refused(tmp_path, monkeypatch):
     with pytest.raises(SystemExit, match="markers"):
         rm._write_doc("t", ["l"])
     assert doc.read_text() == "# no markers\n"
+
+
+def test_commands_show_tools_by_name_and_paths_from_the_repository(monkeypatch, tmp_path):
+    monkeypatch.setattr(rm, "BIN", tmp_path / "venv" / "bin")  # a venv outside the checkout
+    assert rm._shown(str(tmp_path / "venv" / "bin" / "ib-eval")) == "ib-eval"
+    assert rm._shown(str(rm.ROOT / "results" / "matrix" / "x")) == "results/matrix/x"
+    assert rm._shown("--quiet") == "--quiet"
