@@ -84,8 +84,9 @@ class RunOutcome:
 
 def run_identity(spec: RunSpec) -> dict[str, Any]:
     """Everything the records of ``spec`` depend on (not workers or backend, which
-    change nothing): suite, route ids, a hash of the route specs, repetitions, profile,
-    agent, agent config, seed offset and step timeout."""
+    change nothing): suite, route ids, a hash of the route specs, repetitions (which a
+    resume may raise, never lower), profile, agent, agent config, seed offset and step
+    timeout."""
     routes = json.dumps([dataclasses.asdict(r) for r in spec.suite.routes], sort_keys=True)
     e = spec.episode
     return {"suite": spec.suite.name, "route_ids": list(spec.suite.route_ids()),
