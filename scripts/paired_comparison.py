@@ -1,0 +1,79 @@
+"""Paired comparison of agents on the same records (route x repetition, same seeds).
+
+    .venv/bin/python scripts/paired_comparison.py results/matrix/town05-short-like \
+        --base interactionnet [--metric ds]
+
+Every ``ib-eval`` run directory under the given suite directory (one per agent, as
+``scripts/results_matrix.py`` makes them) is read with ``metrics.io.read_run``; records are
+paired on (route id, repetition), so each pair drove the same route with the same traffic
+seed. For each other agent the script prints the number of pairs, the mean difference
+``other - base`` of the metric with its standard error (sample std of the differences over
+sqrt(n)), and how many pairs the other agent wins, ties and loses. A mean difference within
+about two standard errors of 0 does not rank the two agents.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+METRICS = {"ds": "ds", "rc": "rc", "is": "is_"}  # option -> ScoredRoute attribute
+
+
+def paired(base: dict[tuple[str, int], float], other: dict[tuple[str, int], float]
+           ) -> tuple[int, float, float, int, int, int]:
+    """(pairs, mean other - base, its standard error, wins, ties, losses) over shared keys."""
+    keys = sorted(set(base) & set(other))
+    d = [other[k] - base[k] for k in keys]
+    n = len(d)
+    if n == 0:
+        return 0, math.nan, math.nan, 0, 0, 0
+    mean = sum(d) / n
+    se = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1) / n) if n > 1 else math.nan
+    wins = sum(x > 1e-9 for x in d)
+    losses = sum(x < -1e-9 for x in d)
+    return n, mean, se, wins, n - wins - losses, losses
+
+
+def scores(run_dir: Path, metric: str) -> dict[tuple[str, int], float]:
+    """(route id, repetition) -> the metric of each record of a run directory."""
+    from metrics.io import read_run
+    from metrics.scoring import score_result
+
+    results, meta = read_run(run_dir)
+    return {(r.route_id, r.repetition): float(getattr(score_result(r, meta.profile),
+                                                      METRICS[metric])) for r in results}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the paired differences against ``--base``."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("suite_dir", type=Path, help="a directory of run directories, one per agent")
+    p.add_argument("--base", required=True, help="the agent (run directory name) to compare to")
+    p.add_argument("--metric", choices=sorted(METRICS), default="ds")
+    args = p.parse_args(argv)
+    runs = {d.name: d for d in sorted(args.suite_dir.iterdir())
+            if (d / "results.json").is_file()} if args.suite_dir.is_dir() else {}
+    if args.base not in runs:
+        print(f"paired_comparison: no run directory {args.base!r} with a results.json in "
+              f"{args.suite_dir}; pass a suite directory of results/matrix", file=sys.stderr)
+        return 2
+    base = scores(runs[args.base], args.metric)
+    print(f"{args.suite_dir}: {args.metric.upper()} of each agent minus {args.base}'s, paired "
+          "on (route, repetition)")
+    print("agent                 pairs   mean diff   std err   wins/ties/losses")
+    for name, run in runs.items():
+        if name == args.base:
+            continue
+        n, mean, se, w, t, lo = paired(base, scores(run, args.metric))
+        print(f"{name:<20} {n:>6}  {mean:>+10.2f}  {se:>8.2f}   {w}/{t}/{lo}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

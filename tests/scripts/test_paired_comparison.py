@@ -1,0 +1,46 @@
+"""scripts/paired_comparison.py: records pair on (route, repetition); hand-worked differences."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import pytest
+
+from metrics.io import write_run
+from metrics.records import RouteResult, RouteStatus
+
+_PATH = Path(__file__).resolve().parents[2] / "scripts" / "paired_comparison.py"
+_spec = importlib.util.spec_from_file_location("paired_comparison", _PATH)
+pc = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(pc)
+
+
+def test_paired_differences_by_hand():
+    base = {("0", 0): 10.0, ("0", 1): 20.0, ("1", 0): 30.0, ("9", 0): 99.0}
+    other = {("0", 0): 14.0, ("0", 1): 20.0, ("1", 0): 28.0}  # diffs +4, 0, -2
+    n, mean, se, w, t, lo = pc.paired(base, other)
+    assert (n, w, t, lo) == (3, 1, 1, 1)
+    assert mean == pytest.approx(2 / 3)
+    # sample variance of (4, 0, -2) about 2/3 is (100 + 4 + 64) / 9 / 2 = 28 / 3
+    assert se == pytest.approx(math.sqrt(28 / 3 / 3))
+    assert pc.paired(base, {})[0] == 0
+
+
+def _run(path: Path, agent: str, rc: dict[tuple[str, int], float]) -> None:
+    records = [RouteResult(rid, k, RouteStatus.COMPLETED if v == 100 else
+                           RouteStatus.AGENT_TIMED_OUT, (), v, 100.0, 10.0, 0.0, "town05",
+                           "Clear", "Noon") for (rid, k), v in rc.items()]
+    write_run(path, records, agent=agent, suite="s", profile="lb1", repetitions=2,
+              total_routes=len(records))
+
+
+def test_cli_reads_run_directories(tmp_path, capsys):
+    _run(tmp_path / "a", "a", {("0", 0): 50.0, ("0", 1): 40.0})
+    _run(tmp_path / "b", "b", {("0", 0): 100.0, ("0", 1): 30.0})
+    assert pc.main([str(tmp_path), "--base", "a", "--metric", "rc"]) == 0
+    row = capsys.readouterr().out.splitlines()[-1].split()
+    assert row[:3] == ["b", "2", "+20.00"] and row[-1] == "1/0/1"
+    assert pc.main([str(tmp_path), "--base", "zz"]) == 2
+    assert "no run directory 'zz'" in capsys.readouterr().err
