@@ -16,6 +16,7 @@ evaluated as shipped.
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 import sys
 import time
@@ -29,17 +30,26 @@ BOARD = ROOT / "docs" / "results" / "leaderboard.csv"
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 
 
-def _eval(suite: str, agent: str, reps: int, workers: int) -> tuple[list[str], float]:
+def _kept(out: Path) -> int:
+    """Records already in the run directory ``out`` (0 for a new run)."""
+    try:
+        return len(json.loads((out / "results.json").read_text())["_checkpoint"]["records"])
+    except (OSError, ValueError, KeyError):
+        return 0
+
+
+def _eval(suite: str, agent: str, reps: int, workers: int) -> tuple[list[str], float, int]:
     out = MATRIX / suite / agent
     cmd = [str(BIN / "ib-eval"), "--suite", suite, "--agent", agent, "--repetitions",
            str(reps), "--workers", str(workers), "--out", str(out), "--quiet"]
+    kept = _kept(out)
     if (out / "results.json").exists():
         cmd.append("--resume")
     start = time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT)
     if proc.returncode not in (0, 1):
         raise SystemExit(f"ib-eval failed (exit {proc.returncode}): {' '.join(cmd)}")
-    return cmd, time.perf_counter() - start
+    return cmd, time.perf_counter() - start, kept
 
 
 def _shown(arg: str) -> str:
@@ -76,9 +86,10 @@ def main(argv: list[str] | None = None) -> int:
     if not args.report_only:
         for suite in args.suites:
             for agent in args.agents:
-                cmd, wall = _eval(suite, agent, args.repetitions, args.workers)
+                cmd, wall, kept = _eval(suite, agent, args.repetitions, args.workers)
                 shown = " ".join(_shown(c) for c in cmd)
-                done[f"{suite}/{agent}"] = f"- `{shown}`: {wall:.0f} s"
+                note = f" (for the new records; {kept} were kept from before)" if kept else ""
+                done[f"{suite}/{agent}"] = f"- `{shown}`: {wall:.0f} s{note}"
                 print(done[f"{suite}/{agent}"], flush=True)
                 log.write_text("".join(f"{k}\t{v}\n" for k, v in sorted(done.items())))
     lines = [done[k] for k in sorted(done)]

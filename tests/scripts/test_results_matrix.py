@@ -39,3 +39,15 @@ def test_commands_show_tools_by_name_and_paths_from_the_repository(monkeypatch, 
     assert rm._shown(str(tmp_path / "venv" / "bin" / "ib-eval")) == "ib-eval"
     assert rm._shown(str(rm.ROOT / "results" / "matrix" / "x")) == "results/matrix/x"
     assert rm._shown("--quiet") == "--quiet"
+
+
+def test_kept_counts_the_records_of_a_run(tmp_path):
+    from metrics.io import write_run
+    from metrics.records import RouteResult, RouteStatus
+
+    assert rm._kept(tmp_path / "none") == 0
+    done = [RouteResult(str(i), 0, RouteStatus.COMPLETED, (), 100.0, 100.0, 1.0, 0.0, "town05",
+                        "Clear", "Noon") for i in range(3)]
+    write_run(tmp_path, done, agent="a", suite="s", profile="lb1", repetitions=1,
+              total_routes=5)
+    assert rm._kept(tmp_path) == 3
