@@ -242,19 +242,24 @@ def test_sigint_stops_cleanly_keeping_finished_records(tmp_path):
     import signal
     import time
 
-    out = tmp_path / "run"
     exe = Path(sys.executable).parent / "ib-eval"
-    argv = [str(exe), "--suite", "smoke", "--agent", f"{FAULTS}:SlowStraight", "--quiet",
-            "--out", str(out), "--workers", "2"]
-    proc = subprocess.Popen(argv, cwd=tmp_path, start_new_session=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if (out / "results.json").exists() and len(_records(out)) >= 1:
-            break
-        time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the runner and its workers
-    stdout, stderr = proc.communicate(timeout=60)
+    for attempt in range(3):  # on a starved machine the suite may end before Ctrl-C lands
+        out = tmp_path / f"run{attempt}"
+        argv = [str(exe), "--suite", "smoke", "--agent", f"{FAULTS}:SlowStraight", "--quiet",
+                "--out", str(out), "--workers", "2"]
+        proc = subprocess.Popen(argv, cwd=tmp_path, start_new_session=True,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if (out / "results.json").exists() and len(_records(out)) >= 1:
+                break
+            time.sleep(0.05)
+        finished_first = proc.poll() is not None
+        if not finished_first:
+            os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the runner and its workers
+        stdout, stderr = proc.communicate(timeout=60)
+        if not (finished_first and proc.returncode == 0 and len(_records(out)) == 3):
+            break  # the signal landed mid-suite (or something else went wrong: checked below)
     assert proc.returncode == 130, stderr
     assert "interrupted" in stderr and "--resume" in stderr
     kept = _records(out)
