@@ -16,7 +16,6 @@ evaluated as shipped.
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 import time
@@ -32,10 +31,9 @@ BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 
 def _kept(out: Path) -> int:
     """Records already in the run directory ``out`` (0 for a new run)."""
-    try:
-        return len(json.loads((out / "results.json").read_text())["_checkpoint"]["records"])
-    except (OSError, ValueError, KeyError):
-        return 0
+    from metrics.io import read_run
+
+    return len(read_run(out)[0]) if (out / "results.json").is_file() else 0
 
 
 def _eval(suite: str, agent: str, reps: int, workers: int) -> tuple[list[str], float, int]:
