@@ -31,6 +31,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--agent", default="expert")
     p.add_argument("--game-s", type=float, default=60.0)
     p.add_argument("--top", type=int, default=30)
+    p.add_argument("--sort", default="cumulative", choices=("cumulative", "tottime"),
+                   help="order of the printed functions")
     args = p.parse_args(argv)
     route = load_suite(args.suite).routes[args.route]
     prof = cProfile.Profile()
@@ -42,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - start
     print(f"{args.suite} route {route.route_id} ({route.town}), {args.agent}: "
           f"{res.duration_game_s:.1f} game s in {wall:.1f} wall s")
-    pstats.Stats(prof).sort_stats("cumulative").print_stats(args.top)
+    pstats.Stats(prof).sort_stats(args.sort).print_stats(args.top)
     return 0
 
 

@@ -215,14 +215,18 @@ class InteractionNetAgent(AutonomousAgent):
         imgs = [cv2.resize(np.asarray(input_data[i][1]), (w, h),
                            interpolation=cv2.INTER_AREA)[..., ::-1] for i in self._rgb_ids]
         images = torch.from_numpy(np.stack(imgs).transpose(0, 3, 1, 2).copy()).float() / 255.0
-        raw = np.asarray(input_data[self._lidar["id"]][1], dtype=np.float64)
+        raw = np.asarray(input_data[self._lidar["id"]][1])  # (P, 4) x, y, z, intensity
         m = sensor_to_ego(_Mount(self._lidar))
-        xyz = raw[:, :3] @ m[:3, :3].T + m[:3, 3]
-        pts = np.concatenate([xyz, raw[:, 3:4]], axis=1)[:, : cfg.lidar_raw_dim]
+        xyz = raw[:, :3].astype(np.float64) @ m[:3, :3].T + m[:3, 3]  # (P, 3) ego frame, m
         (x0, x1), (y0, y1) = cfg.x_range, cfg.y_range
-        pts = pts[(pts[:, 0] >= x0) & (pts[:, 0] < x1) & (pts[:, 1] >= y0) & (pts[:, 1] < y1)]
+        x, y = xyz[:, 0], xyz[:, 1]
+        keep = np.flatnonzero((x >= x0) & (x < x1) & (y >= y0) & (y < y1))
+        # Only the kept points are cast and copied: most of a sweep's cost was copying all of it.
+        pts = np.empty((keep.size, cfg.lidar_raw_dim), np.float32)  # (P_kept, D)
+        pts[:, :3] = xyz[keep]
+        pts[:, 3:] = raw[keep, 3: cfg.lidar_raw_dim]  # intensity (+ extra columns)
         return InteractionNetInput(
-            images=images[None], points=torch.from_numpy(pts.astype(np.float32)),
+            images=images[None], points=torch.from_numpy(pts),
             point_batch=torch.zeros(pts.shape[0], dtype=torch.long),
             projections=self.projections[None], command=torch.tensor([command]),
             target_point=torch.from_numpy(target.astype(np.float32))[None],

@@ -249,3 +249,22 @@ def test_wrapper_turns_a_plan_into_control_and_world_predictions(tiny, tmp_path,
     np.testing.assert_allclose(xy[0], first, atol=1e-3)
     np.testing.assert_allclose(agent.plan[-1], [100.0, 50.0 + 5.0 * tiny.num_waypoints / 4],
                                atol=1e-3)
+
+
+def test_lidar_points_reach_the_model_in_the_ego_frame_and_inside_the_grid(tiny, tmp_path):
+    agent = InteractionNetAgent()
+    agent.setup(str(_save_tiny(tiny, tmp_path / "m.pt")))
+    mount_z = float(agent._lidar["z"])  # the LiDAR sits above the ego origin, not rotated
+    (x0, x1), (y0, y1) = tiny.x_range, tiny.y_range
+    # sensor-frame points: inside, on the lower edges (kept), on the upper edges (dropped)
+    cloud = np.array([[1.0, 2.0, -1.0, 0.5], [x0, y0, 0.0, 0.25], [x1, 0.0, 0.0, 1.0],
+                      [0.0, y1, 0.0, 1.0], [x0 - 1.0, 0.0, 0.0, 1.0]], np.float32)
+    data = {"lidar": (0, cloud)}
+    for s in agent.sensors():
+        if s["type"] == "sensor.camera.rgb":
+            data[s["id"]] = (0, np.zeros((s["height"], s["width"], 3), np.uint8))
+    x = agent._model_input(data, 0, np.zeros(2), 1.0)
+    assert x.points.dtype == torch.float32 and x.points.shape == (2, tiny.lidar_raw_dim)
+    np.testing.assert_allclose(x.points.numpy(), [[1.0, 2.0, mount_z - 1.0, 0.5],
+                                                  [x0, y0, mount_z, 0.25]], atol=1e-6)
+    assert x.point_batch.tolist() == [0, 0]
