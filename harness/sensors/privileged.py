@@ -96,7 +96,11 @@ class Hazard:
 
 @dataclass(frozen=True)
 class PrivilegedView:
-    """What a privileged agent receives as ``input_data['privileged']``."""
+    """What a privileged agent receives as ``input_data['privileged']``.
+
+    ``town`` names the static map (``harness.world.towns.get_town(town)``): a privileged
+    agent knows the map, as on CARLA's MAP track (lanes for detours, speed limits).
+    """
 
     frame: int
     t: float
@@ -105,6 +109,7 @@ class PrivilegedView:
     hazard: Hazard | None
     bev: np.ndarray | None
     route: DenseRoute | None
+    town: str | None = None
 
 
 def object_list(state: WorldState) -> ObjectList:
@@ -203,7 +208,8 @@ def privileged_view(state: WorldState, town_map: Any, route: DenseRoute | None =
     return PrivilegedView(
         frame=state.frame, t=state.t, ego=state.ego, objects=object_list(state),
         hazard=hazard_ahead(state, town_map, route),
-        bev=None if bev is None else bev_semantic(state.ego, town_map, bev), route=route)
+        bev=None if bev is None else bev_semantic(state.ego, town_map, bev), route=route,
+        town=state.town)
 
 
 @dataclass(frozen=True)

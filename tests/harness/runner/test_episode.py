@@ -103,3 +103,32 @@ def test_published_predictions_are_scored_in_closed_loop(straight_route, tmp_pat
     assert s["n_predictions"] > 100
     # constant velocity over 0.5-2 s: small errors, growing with the horizon
     assert 0.0 < s["ade_m"] < s["fde_m"] < 5.0
+
+
+@pytest.mark.parametrize("agent", ["expert", "rule-based"])
+def test_privileged_agents_know_the_town_and_pass_a_lane_obstacle(straight_route, agent,
+                                                                  monkeypatch):
+    """The runner's privileged view names the town, so the agents read the map (MAP track):
+    they pull out onto the opposite lane around the broken-down car and finish the route.
+    Without the map they waited behind it until the route timed out."""
+    from harness.world.world import World
+    from routes.spec import ScenarioSpec
+
+    route = dataclasses.replace(straight_route, traffic_density=0.0, pedestrian_density=0.0,
+                                scenarios=(ScenarioSpec("lane_obstacle", 60.0, {}),))
+    seen: list[tuple[int, float]] = []  # (static obstacles, ego y) per tick
+    step = World.step
+
+    def logged(self, control):
+        out = step(self, control)
+        seen.append((len(self.statics), self.ego.y))
+        return out
+
+    monkeypatch.setattr(World, "step", logged)
+    r = run_episode(EpisodeTask(0, 0, route), EpisodeConfig(agent=agent, profile="lb1"))
+    assert r.status is RouteStatus.COMPLETED
+    # the pass itself drives on an opposite lane: CARLA's OutsideRouteLanesTest counts it
+    assert {e.kind.value for e in r.events} == {"outside_route_lanes"}
+    assert any(n for n, _ in seen)  # the obstacle was placed ...
+    lateral = max(abs(y - 388.25) for _, y in seen)  # the route runs along y = 388.25
+    assert 3.0 < lateral < 4.5  # ... and passed on the opposite lane, one lane over

@@ -142,7 +142,9 @@ def test_hazard_on_a_real_town_lane():
     for lane_index in (None, sl.lane_index):  # from lane_at, or from the state
         st = state(ego(e.x, e.y, e.yaw, lane_index=lane_index),
                    lights={tl.id: LightState.YELLOW})
-        hz = privileged_view(st, m).hazard
+        view = privileged_view(st, m)
+        hz = view.hazard
+        assert view.town == st.town  # privileged agents look the map up by this name
         assert hz.kind is HazardKind.TRAFFIC_LIGHT and hz.id == tl.id
         assert hz.state is LightState.YELLOW
         assert hz.distance == pytest.approx(30.0, abs=0.01)
