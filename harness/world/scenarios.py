@@ -170,9 +170,11 @@ class LaneObstacle(RouteEvent):
     ``clear_behind`` m before or ``clear_ahead`` m after it, and oncoming traffic
     beside it flows (no queue the ego could never pass). In
     dense traffic, the first car ahead within ``distance + 20`` m breaks down
-    instead (one at least 28 m ahead, so that the ego stops with room to pull out):
-    it stops in its lane and stays until the ego has passed it. Skipped
-    if neither happened by ``give_up`` m past the trigger.
+    instead (one at least 28 m ahead, so that the ego stops with room to pull out, and
+    only with no car between the two): it stops in its lane and stays until the ego has
+    passed it, or until another car stands between the ego and it (background cars do
+    not pass it, so the ego could never reach it). Skipped if neither happened by
+    ``give_up`` m past the trigger.
 
     While the ego is within ``hold_from`` m behind the obstacle, oncoming cars
     between ``hold_gap`` and ``hold_gap + 70`` m beyond it are held (they stop and
@@ -234,8 +236,14 @@ class LaneObstacle(RouteEvent):
         if self._placed:
             self._hold_oncoming(world, s_ego)
         if self._broken is not None:
-            if s_ego > self.event_s + 10.0 and actor_xy(world, self._broken) is not None:
-                world.set_target_speed(self._broken, None)  # repaired: drives on
+            # Repaired (drives on) once the ego has passed it, or as soon as another car
+            # stands between the ego and it: that car cannot pass it, so the ego could
+            # never reach the obstacle and the whole queue would wait for ever.
+            passed = s_ego > self.event_s + 10.0
+            if passed or cars_along(world, self.frame, s_ego + 3.0,
+                                    self.event_s - 3.0) > 0:
+                if actor_xy(world, self._broken) is not None:
+                    world.set_target_speed(self._broken, None)
                 self._broken = None
             return
         if self._placed:
@@ -258,8 +266,8 @@ class LaneObstacle(RouteEvent):
                 not self._oncoming_flows(world, ahead[1]):
             return
         car, s_car = ahead
-        if car.scripted:
-            return  # another scenario's car
+        if car.scripted or cars_along(world, fr, s_ego + 3.0, s_car - 3.0) > 0:
+            return  # another scenario's car, or a car between it and the ego
         world.set_target_speed(car.id, 0.0)
         self._broken, self.event_s, self._placed = car.id, s_car, True
 
