@@ -1,17 +1,18 @@
 """Local detours around static obstacles in the ego's lane (lane_obstacle).
 
 When the route corridor ahead is blocked by a static obstacle (a parked or
-broken-down car, or an actor that has not moved for ``detour_still_time`` s)
-away from junctions and signals, the planner shifts its path sideways by one
-lane width onto the neighbouring lane: first a same-direction lane, else the
-opposite-direction lane. A side is taken only if the map says the shifted path
-is on a driving lane for its whole length and it is free: no standing actor on
-the shifted path, and for the forecasting expert no moving actor (constant
-velocity) within a ``detour_time_gap`` of the ego's own rollout along the
-detour at any time until it is back. The rule-based agent looks at current
-positions only and wants the whole stretch clear (the target lane from
-``detour_free_behind`` m behind the ego to ``detour_free_opposite`` m beyond the
-detour on an opposite lane, and the ego's own lane behind).
+broken-down car, or an actor that has not moved for ``detour_still_time`` s and
+is not queued behind another vehicle) away from junctions and signals, the
+planner shifts its path sideways by one lane width onto the neighbouring lane:
+first a same-direction lane, else the opposite-direction lane. A side is taken
+only if the map says the shifted path is on a driving lane for its whole length
+and it is free: no standing actor on the shifted path, and for the forecasting
+expert no moving actor (constant velocity) within a ``detour_time_gap`` of the
+ego's own rollout along the detour at any time until it is back. The rule-based
+agent looks at current positions only and wants the whole stretch clear (the
+target lane from ``detour_free_behind`` m behind the ego to
+``detour_free_opposite`` m beyond the detour on an opposite lane, and the ego's
+own lane behind).
 """
 
 from __future__ import annotations
@@ -27,6 +28,26 @@ from harness.world.layout import RoadOption
 from harness.world.state import ActorClass
 
 _FREE_COMMANDS = (int(RoadOption.LANEFOLLOW), int(RoadOption.VOID))
+
+
+def queued(actors, idx: np.ndarray, gap: float) -> np.ndarray:
+    """(K,) bool: whether each still vehicle ``actors[idx]`` waits in a queue: another
+    vehicle (moving class: not parked, not a pedestrian) is ahead of it in its lane and
+    direction, with at most ``gap`` m between the bumpers. Parked cars are never queued."""
+    movers = np.flatnonzero((actors.cls != ActorClass.PARKED)
+                            & (actors.cls != ActorClass.PEDESTRIAN))
+    if movers.size < 2:
+        return np.zeros(idx.size, bool)
+    c, s = np.cos(actors.yaw[idx])[:, None], np.sin(actors.yaw[idx])[:, None]  # (K, 1)
+    dx = actors.x[movers][None] - actors.x[idx][:, None]  # (K, M)
+    dy = actors.y[movers][None] - actors.y[idx][:, None]
+    ahead = c * dx + s * dy  # along each candidate's heading, m
+    side = -s * dx + c * dy
+    bumpers = ahead - 0.5 * (actors.length[idx][:, None] + actors.length[movers][None])
+    same_way = np.cos(actors.yaw[movers][None] - actors.yaw[idx][:, None]) > 0.7
+    close = (ahead > 0.0) & (bumpers <= gap) & (np.abs(side) < 1.5) & same_way
+    close &= actors.id[movers][None] != actors.id[idx][:, None]
+    return close.any(axis=1) & (actors.cls[idx] != ActorClass.PARKED)
 
 
 class DetourPlanner:
@@ -50,6 +71,9 @@ class DetourPlanner:
         """Return the detour to follow this tick (``current`` kept until passed)."""
         c = self.config
         if current is not None:
+            if s_ego < current.s1 and self._obstacle_drove_off(actors):
+                self.obstacle_ids = set()  # not an obstacle after all: back into the lane
+                return None
             if s_ego < current.s3:
                 return current
             self.obstacle_ids = set()
@@ -73,6 +97,11 @@ class DetourPlanner:
         return None
 
     # ------------------------------------------------------------------ parts
+    def _obstacle_drove_off(self, actors) -> bool:
+        """Whether a vehicle the detour goes around is moving again (>= 0.5 m/s)."""
+        k = np.isin(actors.id, list(self.obstacle_ids))
+        return bool((k & (actors.speed >= 0.5) & (actors.cls != ActorClass.PARKED)).any())
+
     def _static_blockers(self, scene, s_ego: float, actors):
         """Static actors overlapping the corridor within ``detour_range`` ahead:
         their ids and the ``s`` range they cover, or None."""
@@ -81,6 +110,9 @@ class DetourPlanner:
             (actors.still_for >= c.detour_still_time) & (actors.cls != ActorClass.PEDESTRIAN))
         static &= np.hypot(actors.x - ego.x, actors.y - ego.y) <= c.detour_range + ego.length + 8
         idx = np.nonzero(static)[0]
+        if idx.size == 0:
+            return None
+        idx = idx[~queued(actors, idx, c.detour_queue_gap)]
         if idx.size == 0:
             return None
         lo = int(np.searchsorted(g.s, s_ego)) - 1

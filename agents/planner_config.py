@@ -49,6 +49,9 @@ class PlannerConfig:
             forecasts only, ignore them for ``creep_time`` at ``creep_speed``.
         detour: plan local detours around static obstacles in the lane.
         detour_still_time: an actor still for this long counts as static.
+        detour_queue_gap: ... unless it is queued: another moving-class vehicle (not a
+            parked car) stands at most this bumper gap ahead of it, m, in its lane and
+            direction. A queue is traffic to wait in, not an obstacle to pass.
         detour_range: look for static obstacles this far ahead of the bumper.
         detour_speed: speed cap while on a detour.
         detour_ramp_gain, detour_ramp_min, detour_ramp_max: ramp length of the
@@ -99,6 +102,7 @@ class PlannerConfig:
     creep_speed: float = 2.0
     detour: bool = True
     detour_still_time: float = 4.0
+    detour_queue_gap: float = 8.0
     detour_range: float = 25.0
     detour_speed: float = 5.0
     detour_ramp_gain: float = 2.0

@@ -207,3 +207,56 @@ def test_pulls_out_into_a_gap_in_flowing_traffic(world_kit):
     log = _log(w)
     assert w.collisions == []
     assert log[-1, 1] > 100.0  # got past the obstacle in a gap, long before the flow ended
+
+
+@pytest.mark.parametrize("planner", ["expert", "rule-based"])
+def test_a_still_car_alone_is_passed_but_a_queue_is_waited_in(world_kit, planner):
+    """A vehicle that has stood for 4 s is an obstacle to pass, unless another vehicle
+    stands just ahead of it: then it is queued, and pulling out into the oncoming lane
+    past a queue only ends head-on with the oncoming traffic."""
+    from agents.rule_based import RuleBasedAgent
+
+    k = world_kit
+    cls = ExpertAgent if planner == "expert" else RuleBasedAgent
+
+    def run(queue: bool):
+        car = k.actor(1, k.ActorClass.VEHICLE, 60.0, 0.0, 0.0, 0.0)
+        ahead = [k.actor(2, k.ActorClass.VEHICLE, 67.0, 0.0, 0.0, 0.0)] if queue else []
+        w = k.ScriptedWorld(k.straight(), actors=[car, *ahead])
+        agent = cls()
+        agent.setup(None)
+        agent.town_map = k.TwoLaneMap(opposite=True)
+        w.run(agent, 30.0)
+        return w, _log(w)
+
+    w, log = run(queue=False)
+    assert w.collisions == [] and log[:, 3].max() > 3.0 and log[-1, 1] > 100.0  # passed
+    w, log = run(queue=True)  # the car ahead is 2.2 m in front of the first one
+    assert w.collisions == [] and np.abs(log[:, 3]).max() < 0.5  # stayed in its lane
+    assert w.ego.speed == 0.0 and log[-1, 1] < 60.0 - 2.4 - 2.45
+
+
+def test_a_car_queued_behind_a_parked_car_is_part_of_the_obstacle(world_kit):
+    k = world_kit
+    parked = k.actor(1, k.ActorClass.PARKED, 66.0, 0.0, 0.0, 0.0)
+    car = k.actor(2, k.ActorClass.VEHICLE, 59.0, 0.0, 0.0, 0.0)  # waits behind it
+    w = k.ScriptedWorld(k.straight(), actors=[parked, car])
+    w.run(_agent(k.TwoLaneMap(opposite=True)), 30.0)
+    log = _log(w)
+    assert w.collisions == [] and log[:, 3].max() > 3.0 and log[-1, 1] > 100.0
+
+
+def test_pull_out_is_given_up_when_the_still_car_drives_off(world_kit):
+    """A car that stood 7.5 s (so it counted as static) drives off while the ego pulls
+    out: the ego goes back into its lane behind it instead of passing it on the opposite
+    lane (where it met the oncoming queue head-on in town05-short-like)."""
+    k = world_kit
+    car = k.actor(1, k.ActorClass.VEHICLE, 60.0, 0.0, 0.0, 6.0, start=7.5)
+    w = k.ScriptedWorld(k.straight(), actors=[car])
+    w.run(_agent(k.TwoLaneMap(opposite=True)), 25.0)
+    log = _log(w)
+    assert w.collisions == []
+    assert 0.3 < log[:, 3].max() < 1.5  # it had started to pull out ...
+    late = log[log[:, 0] > 10.0]
+    assert np.abs(late[:, 3]).max() < 0.2  # ... and follows in its lane
+    assert late[-1, 2] == pytest.approx(6.0, abs=0.3)
