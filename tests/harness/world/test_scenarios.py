@@ -242,18 +242,31 @@ def test_leading_brake_adopts_the_car_already_ahead():
     assert car.speed < 0.05 and ev._phase == "brake"
 
 
-def test_lane_obstacle_in_traffic_breaks_down_the_car_ahead():
+def _obstacle_in_traffic():
+    """A lane_obstacle at s = 130 on EAST, green lights, the ego driven to s = 125."""
     w, (ev,) = _world(EAST, ScenarioSpec("lane_obstacle", 130.0, {"distance": 40.0}))
     for tl in w.map.traffic_lights:
         w.signals.force_light(tl.id, LightState.GREEN)
     d = Driver(w, speed=8.0)
     d.run(40.0, until=lambda w: d.s >= 125.0)
+    return w, ev, d
+
+
+def test_lane_obstacle_in_traffic_breaks_down_the_car_ahead():
+    """... and repairs it when a car gets between: that car cannot pass it, nor can the
+    ego queued behind it, so both would wait for ever (it deadlocked town05-long-like)."""
+    w, ev, d = _obstacle_in_traffic()
     car = _background_car_ahead(w, d.frame, d.s + 32.0, 6.0)
     d.run(10.0, until=lambda w: getattr(ev, "_broken", None) is not None)
-    assert ev._broken == car.id and ev.actor_ids == []
+    assert ev._broken == car.id and ev.actor_ids == [] and car.speed_override == 0.0
     d.stop_s = d.s + 5.0
     d.run(6.0)
-    assert car.speed < 0.05  # stopped in its lane
+    assert car.speed < 0.05 and ev._broken == car.id  # stopped in its lane, stays broken
+    cut_in = _background_car_ahead(w, d.frame, 0.5 * (d.s + ev.event_s), 0.0)
+    d.run(0.5)
+    assert ev._broken is None and car.speed_override is None  # repaired: it drives on
+    d.run(8.0)
+    assert car.speed > 1.0 and cut_in.speed > 1.0
 
 
 def test_lane_obstacle_holds_oncoming_traffic_to_open_a_gap():
@@ -275,34 +288,8 @@ def test_lane_obstacle_holds_oncoming_traffic_to_open_a_gap():
     assert not ev._held and car.speed_override is None
 
 
-def test_lane_obstacle_broken_car_is_repaired_when_a_car_gets_between():
-    """A background car that stops behind the broken-down car cannot pass it, and neither
-    can the ego queued behind that car: the broken car drives on instead of both waiting
-    for ever (it deadlocked routes of town05-long-like)."""
-    w, (ev,) = _world(EAST, ScenarioSpec("lane_obstacle", 130.0, {"distance": 40.0}))
-    for tl in w.map.traffic_lights:
-        w.signals.force_light(tl.id, LightState.GREEN)
-    d = Driver(w, speed=8.0)
-    d.run(40.0, until=lambda w: d.s >= 125.0)
-    car = _background_car_ahead(w, d.frame, d.s + 32.0, 6.0)
-    d.run(10.0, until=lambda w: getattr(ev, "_broken", None) is not None)
-    assert ev._broken == car.id and car.speed_override == 0.0
-    d.stop_s = d.s + 5.0
-    d.run(6.0)
-    assert car.speed < 0.05 and ev._broken == car.id  # nothing between: it stays broken
-    cut_in = _background_car_ahead(w, d.frame, 0.5 * (d.s + ev.event_s), 0.0)
-    d.run(0.5)
-    assert ev._broken is None and car.speed_override is None  # repaired: it drives on
-    d.run(8.0)
-    assert car.speed > 1.0 and cut_in.speed > 1.0
-
-
 def test_lane_obstacle_does_not_break_down_a_car_with_another_between():
-    w, (ev,) = _world(EAST, ScenarioSpec("lane_obstacle", 130.0, {"distance": 40.0}))
-    for tl in w.map.traffic_lights:
-        w.signals.force_light(tl.id, LightState.GREEN)
-    d = Driver(w, speed=8.0)
-    d.run(40.0, until=lambda w: d.s >= 125.0)
+    w, ev, d = _obstacle_in_traffic()
     far = _background_car_ahead(w, d.frame, d.s + 32.0, 6.0)
     near = _background_car_ahead(w, d.frame, d.s + 14.0, 6.0)  # between the ego and it
     d.speed = 6.0
