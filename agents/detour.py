@@ -45,8 +45,7 @@ def queued(actors, idx: np.ndarray, gap: float) -> np.ndarray:
     side = -s * dx + c * dy
     bumpers = ahead - 0.5 * (actors.length[idx][:, None] + actors.length[movers][None])
     same_way = np.cos(actors.yaw[movers][None] - actors.yaw[idx][:, None]) > 0.7
-    close = (ahead > 0.0) & (bumpers <= gap) & (np.abs(side) < 1.5) & same_way
-    close &= actors.id[movers][None] != actors.id[idx][:, None]
+    close = (ahead > 0.0) & (bumpers <= gap) & (np.abs(side) < 1.5) & same_way  # not itself
     return close.any(axis=1) & (actors.cls[idx] != ActorClass.PARKED)
 
 
@@ -110,8 +109,6 @@ class DetourPlanner:
             (actors.still_for >= c.detour_still_time) & (actors.cls != ActorClass.PEDESTRIAN))
         static &= np.hypot(actors.x - ego.x, actors.y - ego.y) <= c.detour_range + ego.length + 8
         idx = np.nonzero(static)[0]
-        if idx.size == 0:
-            return None
         idx = idx[~queued(actors, idx, c.detour_queue_gap)]
         if idx.size == 0:
             return None
