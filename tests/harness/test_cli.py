@@ -254,11 +254,13 @@ def test_sigint_stops_cleanly_keeping_finished_records(tmp_path):
             if (out / "results.json").exists() and len(_records(out)) >= 1:
                 break
             time.sleep(0.05)
-        finished_first = proc.poll() is not None
-        if not finished_first:
+        if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the runner and its workers
         stdout, stderr = proc.communicate(timeout=60)
-        if not (finished_first and proc.returncode == 0 and len(_records(out)) == 3):
+        # A whole suite written with exit 0: it ended before Ctrl-C could land (seen on a
+        # starved machine, even after the poll above). Try again; a runner that ignores
+        # Ctrl-C ends so every time and fails below.
+        if not (proc.returncode == 0 and len(_records(out)) == 3):
             break  # the signal landed mid-suite (or something else went wrong: checked below)
     assert proc.returncode == 130, stderr
     assert "interrupted" in stderr and "--resume" in stderr
