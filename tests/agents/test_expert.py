@@ -11,8 +11,8 @@ from agents.expert import ExpertAgent
 from agents.planning import Reason
 
 
-def _agent(town_map=None):
-    a = ExpertAgent()
+def _agent(town_map=None, cls=ExpertAgent):
+    a = cls()
     a.setup(None)
     a.town_map = town_map
     return a
@@ -223,10 +223,7 @@ def test_a_still_car_alone_is_passed_but_a_queue_is_waited_in(world_kit, planner
         car = k.actor(1, k.ActorClass.VEHICLE, 60.0, 0.0, 0.0, 0.0)
         ahead = [k.actor(2, k.ActorClass.VEHICLE, 67.0, 0.0, 0.0, 0.0)] if queue else []
         w = k.ScriptedWorld(k.straight(), actors=[car, *ahead])
-        agent = cls()
-        agent.setup(None)
-        agent.town_map = k.TwoLaneMap(opposite=True)
-        w.run(agent, 30.0)
+        w.run(_agent(k.TwoLaneMap(opposite=True), cls), 30.0)
         return w, _log(w)
 
     w, log = run(queue=False)
