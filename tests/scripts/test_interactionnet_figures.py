@@ -1,5 +1,6 @@
-"""scripts/interactionnet_figures.py: both PNGs from a few ticks of a tiny checkpoint, the
-Fig. 4 map against a direct call of the first encoder layer, the crop geometry, CLI errors."""
+"""scripts/interactionnet_figures.py and agents/interactionnet/fig4.py: both PNGs from a
+few ticks of a tiny checkpoint, the Fig. 4 map against a direct call of the first encoder
+layer, the crop geometry, CLI errors."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import pytest
 import torch
 
 from agents.interactionnet import checkpoint as ckpt
+from agents.interactionnet import fig4
 from agents.interactionnet.config import CPU
 from agents.interactionnet.model import InteractionNet
 
@@ -65,10 +67,10 @@ def test_main_writes_both_figures(tiny_ckpt, tmp_path, capsys):
                     "--out", str(out)])
     assert rc == 0, capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == [figs.FIG4_NAME, figs.FIG5_NAME]
-    fig4 = cv2.imread(str(out / figs.FIG4_NAME))
-    fig5 = cv2.imread(str(out / figs.FIG5_NAME))
-    assert fig4.shape == (288 + 56, 2 * 288 + 86, 3)  # two 288 px panels, titles, colour bar
-    assert fig5.shape == (figs.FIG5_LAYOUT.height, figs.FIG5_LAYOUT.width, 3)
+    img4 = cv2.imread(str(out / figs.FIG4_NAME))
+    img5 = cv2.imread(str(out / figs.FIG5_NAME))
+    assert img4.shape == (288 + 56, 2 * 288 + 86, 3)  # two 288 px panels, titles, colour bar
+    assert img5.shape == (figs.FIG5_LAYOUT.height, figs.FIG5_LAYOUT.width, 3)
     text = capsys.readouterr().out
     assert "t=0.10 s" in text and "attention sum 36.000" in text and "'stage': 'joint'" in text
 
@@ -118,20 +120,20 @@ def test_vehicles_in_crop_by_hand(result):
 
 def test_crop_panel_geometry():
     # Ego at the origin: middle column, crop_rear_m (3 of 24 m) above the bottom edge.
-    col, row = figs._to_px(np.array([0.0, 0.0]), TINY, 240)
+    col, row = fig4.crop_px(np.array([0.0, 0.0]), TINY, 240)
     assert col == pytest.approx(120.0) and row == pytest.approx(240 * (1 - 3.0 / 24.0))
     # A forward / right point: 1 m = 10 px here.
-    col, row = figs._to_px(np.array([5.0, -4.0]), TINY, 240)
+    col, row = fig4.crop_px(np.array([5.0, -4.0]), TINY, 240)
     assert (col, row) == (pytest.approx(80.0), pytest.approx(160.0))
-    # A BEV cell at ego (x=11, y=5) m lands where _to_px puts (11, 5) in the resampled crop.
+    # A BEV cell at ego (x=11, y=5) m lands where crop_px puts (11, 5) in the resampled crop.
     (x0, x1), (y0, y1) = TINY.x_range, TINY.y_range
     res = TINY.pillar_size
     prob = torch.zeros(3, round((x1 - x0) / res), round((y1 - y0) / res))
     i, j = int((x1 - 11.0) / res), int((5.0 - y0) / res)
     prob[0, i, j] = 1.0
-    crop = figs.crop_bev(prob, TINY, 240)[0]
+    crop = fig4.crop_bev(prob, TINY, 240)[0]
     r, c = np.unravel_index(int(crop.argmax()), crop.shape)
-    cx, cy = figs._to_px(np.array([x1 - (i + 0.5) * res, y0 + (j + 0.5) * res]), TINY, 240)
+    cx, cy = fig4.crop_px(np.array([x1 - (i + 0.5) * res, y0 + (j + 0.5) * res]), TINY, 240)
     assert abs(c + 0.5 - cx) <= 5 and abs(r + 0.5 - cy) <= 5  # within one 0.5 m cell
 
 
@@ -139,8 +141,8 @@ def test_segmentation_colours():
     prob = torch.zeros(3, 1, 4)
     prob[0, 0, 1] = prob[1, 0, 2] = prob[2, 0, 3] = 0.9
     prob[0, 0, 2] = 0.9  # lane line drawn over road
-    img = figs.segmentation_image(prob)
-    pal = figs.PAPER_PALETTE
+    img = fig4.segmentation_image(prob)
+    pal = fig4.PAPER_PALETTE
     assert [tuple(p) for p in img[0]] == [pal.background[::-1], pal.road[::-1],
                                           pal.lane_line[::-1], pal.unavailable[::-1]]
 
