@@ -50,11 +50,15 @@ from .controller import CollisionAwareController, ControllerDebug, PlanForContro
 from .dataset import camera_projections
 from .navigation import RouteNavigator, behavior, compass_to_yaw, to_ego
 from .records import InteractionNetInput
+from .sweeps import SweepBuffer, stack_sweeps
 
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "checkpoints" / "cpu.pt"
 """The shipped ``cpu`` checkpoint."""
 SIM_HZ = 20.0
 """The simulation rate the agent assumes (CARLA leaderboard: 20 Hz)."""
+SWEEP_MARGIN_M = 10.0
+"""A kept sweep holds the points up to this far off the BEV grid: the ego's motion over the
+stacked slices (0.5 s) can bring them onto it."""
 
 
 def _to_world(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -175,6 +179,7 @@ class InteractionNetAgent(AutonomousAgent):
         self.last_debug: ControllerDebug | None = None
         self._kept: dict[str, Any] | None = None
         self._image_frame = -1
+        self.sweeps = SweepBuffer(self.config.lidar_sweeps, self.config.sweep_gap_s)
 
     def sensors(self) -> list[dict]:
         """The InteractionNet rig (3 RGB cameras, LiDAR, GNSS, IMU, speedometer)."""
@@ -206,25 +211,39 @@ class InteractionNetAgent(AutonomousAgent):
         yaw = compass_to_yaw(float(input_data["imu"][1][6]))
         return np.array([x, y, yaw]), float(input_data["speed"][1]["speed"])
 
-    def _model_input(self, input_data, command: int, target: np.ndarray,
-                     speed: float) -> InteractionNetInput:
+    def _lidar_ego(self, input_data, margin_m: float) -> np.ndarray:
+        """(P, 4) float32 x, y, z, intensity of the current sweep in the ego frame, only the
+        points on the BEV grid grown by ``margin_m`` on every side."""
         from harness.sensors.projection import sensor_to_ego
 
         cfg = self.config
-        h, w = cfg.image_hw
-        imgs = [cv2.resize(np.asarray(input_data[i][1]), (w, h),
-                           interpolation=cv2.INTER_AREA)[..., ::-1] for i in self._rgb_ids]
-        images = torch.from_numpy(np.stack(imgs).transpose(0, 3, 1, 2).copy()).float() / 255.0
         raw = np.asarray(input_data[self._lidar["id"]][1])  # (P, 4) x, y, z, intensity
         m = sensor_to_ego(_Mount(self._lidar))
         xyz = raw[:, :3].astype(np.float64) @ m[:3, :3].T + m[:3, 3]  # (P, 3) ego frame, m
         (x0, x1), (y0, y1) = cfg.x_range, cfg.y_range
         x, y = xyz[:, 0], xyz[:, 1]
-        keep = np.flatnonzero((x >= x0) & (x < x1) & (y >= y0) & (y < y1))
+        keep = np.flatnonzero((x >= x0 - margin_m) & (x < x1 + margin_m)
+                              & (y >= y0 - margin_m) & (y < y1 + margin_m))
         # Only the kept points are cast and copied: most of a sweep's cost was copying all of it.
-        pts = np.empty((keep.size, cfg.lidar_raw_dim), np.float32)  # (P_kept, D)
+        pts = np.empty((keep.size, 4), np.float32)  # (P_kept, 4)
         pts[:, :3] = xyz[keep]
-        pts[:, 3:] = raw[keep, 3: cfg.lidar_raw_dim]  # intensity (+ extra columns)
+        pts[:, 3] = raw[keep, 3]
+        return pts
+
+    def _model_input(self, input_data, command: int, target: np.ndarray,
+                     speed: float, pose: np.ndarray) -> InteractionNetInput:
+        cfg = self.config
+        h, w = cfg.image_hw
+        imgs = [cv2.resize(np.asarray(input_data[i][1]), (w, h),
+                           interpolation=cv2.INTER_AREA)[..., ::-1] for i in self._rgb_ids]
+        images = torch.from_numpy(np.stack(imgs).transpose(0, 3, 1, 2).copy()).float() / 255.0
+        if cfg.lidar_sweeps == 1:
+            pts = self._lidar_ego(input_data, 0.0)  # (P_kept, 4)
+        else:
+            pts = stack_sweeps(self.sweeps.select(pose), cfg.lidar_raw_dim)  # (P, 4 + S)
+            (x0, x1), (y0, y1) = cfg.x_range, cfg.y_range
+            x, y = pts[:, 0], pts[:, 1]
+            pts = pts[(x >= x0) & (x < x1) & (y >= y0) & (y < y1)]
         return InteractionNetInput(
             images=images[None], points=torch.from_numpy(pts),
             point_batch=torch.zeros(pts.shape[0], dtype=torch.long),
@@ -236,7 +255,7 @@ class InteractionNetAgent(AutonomousAgent):
     def _run_model(self, input_data, pose, command, target, speed, timestamp) -> None:
         t0 = time.perf_counter()
         with torch.no_grad():
-            out, _ = self.model(self._model_input(input_data, command, target, speed),
+            out, _ = self.model(self._model_input(input_data, command, target, speed, pose),
                                 run_bev_seg=False)  # the BEV map trains; it does not drive
         self.model_ms.append((time.perf_counter() - t0) * 1000.0)
         p = PlanForControl.from_output(out)
@@ -272,6 +291,11 @@ class InteractionNetAgent(AutonomousAgent):
             raise RuntimeError("set_global_plan was not called before run_step")
         target_w, road_option = self.navigator.step(pose[:2])
         command = int(behavior(road_option))
+        if self.config.lidar_sweeps > 1:  # keep each new sweep for the later time slices
+            lidar_frame = int(input_data[self._lidar["id"]][0])
+            if not self.sweeps.kept or self.sweeps.kept[-1].frame != lidar_frame:
+                self.sweeps.add(lidar_frame, timestamp, pose,
+                                self._lidar_ego(input_data, SWEEP_MARGIN_M))
         frame = int(input_data[self._rgb_ids[0]][0])
         if self._kept is None or frame != self._image_frame:  # a new camera frame
             self._image_frame = frame

@@ -74,10 +74,14 @@ class InteractionNetConfig:
         name: preset name, recorded with checkpoints.
         num_cameras: RGB cameras painted onto the LiDAR (paper: 3, yaw -60/0/60 deg).
         image_hw: (H, W) px the segmentation net is run at (paper silent; LAV 288 x 256).
-        lidar_raw_dim: columns of a LiDAR point: x, y, z, intensity (+ optional time code).
-        max_points: at most this many on-grid points per sample are used, evenly spaced in
-            the sensor's order (0 = all; LAV keeps all). Painting and pillars cost grows with
-            the point count.
+        lidar_raw_dim: columns of a LiDAR point: x, y, z, intensity, then a one-hot time
+            code of its slice when ``lidar_sweeps`` > 1 (so 4, or 4 + ``lidar_sweeps``).
+        lidar_sweeps: LiDAR time slices per sample, the current sweep first, each earlier
+            one moved into the ego frame of now (:mod:`.sweeps`; paper silent; LAV: 3).
+        sweep_gap_s: time between slices, s (LAV: 0.25, its 4 Hz sample rate).
+        max_points: at most this many on-grid points per sample and LiDAR slice are used,
+            evenly spaced in the sensor's order (0 = all; LAV keeps all). Painting and pillars
+            cost grows with the point count.
         seg_channels: ERFNet stage widths (ERFNet: 16, 64, 128).
         seg_blocks: non-bottleneck-1D blocks in stages 2 and 3 (ERFNet: 5, 8).
         seg_decoder_blocks: non-bottleneck-1D blocks after each decoder up-sampling (ERFNet: 2).
@@ -136,7 +140,9 @@ class InteractionNetConfig:
     name: str = "paper"
     num_cameras: int = 3
     image_hw: tuple[int, int] = (288, 256)
-    lidar_raw_dim: int = 4
+    lidar_raw_dim: int = 7
+    lidar_sweeps: int = 3
+    sweep_gap_s: float = 0.25
     max_points: int = 0
     seg_channels: tuple[int, int, int] = (16, 64, 128)
     seg_blocks: tuple[int, int] = (5, 8)
@@ -219,6 +225,11 @@ class InteractionNetConfig:
             raise ValueError(f"crop_rear_m={self.crop_rear_m} outside [0, crop_size_m)")
         if self.max_others < 0 or self.num_waypoints < 2:
             raise ValueError("max_others must be >= 0 and num_waypoints >= 2")
+        want = 4 if self.lidar_sweeps == 1 else 4 + self.lidar_sweeps
+        if self.lidar_sweeps < 1 or self.lidar_raw_dim != want or not self.sweep_gap_s > 0:
+            raise ValueError(f"lidar_sweeps={self.lidar_sweeps} needs lidar_raw_dim={want} "
+                             f"(x, y, z, intensity + a one-hot slice code when > 1), not "
+                             f"{self.lidar_raw_dim}, and sweep_gap_s > 0")
         floors = self.det_min_score
         floors = floors if isinstance(floors, tuple) else (floors,)
         if len(floors) not in (1, len(DetClass)) or not all(0.0 <= f <= 1.0 for f in floors):
@@ -297,7 +308,8 @@ CPU_DEVIATIONS: dict[str, str] = {
     "seg_channels": "ERFNet stages 8 / 16 / 32 wide instead of 16 / 64 / 128",
     "seg_blocks": "1 + 1 non-bottleneck blocks instead of 5 + 8",
     "seg_decoder_blocks": "no decoder blocks, only the up-samplers",
-    "max_points": "8,000 of the ~48,000 on-grid returns of the default 64-channel LiDAR",
+    "max_points": "8,000 of the ~48,000 on-grid returns of the default 64-channel LiDAR, per "
+                  "time slice",
     "x_range": "BEV cropped to 64 m x 64 m: 42 m ahead of the ego still fit in a crop",
     "y_range": "BEV cropped to +-32 m (LAV keeps vehicles within 25 m for training)",
     "pillar_size": "0.5 m pillars (128 x 128 canvas) instead of 0.25 m (320 x 320)",

@@ -10,7 +10,10 @@ Per item (frames: ego, x forward, y right, m):
   the recorded cameras' (pinhole, CARLA mounting) rescaled to that size;
 - image labels: semantic ids -> the five ERFNet classes (``ERFNET_LUT``, 255 = ignored),
   resized nearest;
-- LiDAR: the points inside the model's x / y range;
+- LiDAR: the points inside the model's x / y range; with ``lidar_sweeps`` > 1 the current
+  sweep and the sweeps of the frames ``k * sweep_gap_s`` earlier in the same route, moved
+  into the ego frame of now with the recorded ego poses and time-coded (:mod:`.sweeps`;
+  none before the route's first frame);
 - BEV: the stored 0.25 m PointPillars-region map resampled to the head grid: when the
   head cell is k stored cells (k integer, aligned), road is the k x k majority, lane line
   any, unavailable the majority of its own channel; otherwise the nearest stored cell;
@@ -40,6 +43,7 @@ from .config import DetClass, InteractionNetConfig
 from .navigation import behavior
 from .painting import camera_from_ego, pinhole_intrinsics, projection_matrix, scale_projection
 from .records import InteractionNetInput, InteractionNetTargets
+from .sweeps import move_sweep, stack_sweeps
 
 STORED_BEV = (-10.0, 70.0, -40.0, 40.0, 0.25)
 """x_min, x_max, y_min, y_max, cell (m) of the BEV the collector stores (POINTPILLARS_BEV)."""
@@ -150,6 +154,14 @@ class InteractionNetDataset(Dataset):
         if require_full_future:
             index = index[index["future_steps"] >= self.need]
         self.index = index.reset_index(drop=True)
+        gap = config.sweep_gap_s * fps
+        if config.lidar_sweeps > 1 and (abs(gap - round(gap)) > 1e-6 or round(gap) < 1):
+            raise ValueError(f"{root}: recorded at {fps:g} Hz, so LiDAR slices "
+                             f"{config.sweep_gap_s:g} s apart are not whole frames apart")
+        self.sweep_frames = round(gap) if config.lidar_sweeps > 1 else 0
+        every = read_index(self.root)  # past frames of a kept sample may be left out of it
+        self.shard_of = {(str(r), int(i)): str(sh) for r, i, sh in
+                         zip(every["route"], every["index"], every["shard"])}
         self.projections = camera_projections(self.manifest["sensors"], config.image_hw)
         if self.projections.shape[0] != config.num_cameras:
             raise ValueError(f"{root}: {self.projections.shape[0]} RGB cameras recorded, the "
@@ -160,11 +172,14 @@ class InteractionNetDataset(Dataset):
         return len(self.index)
 
     def __getitem__(self, i: int) -> Item:
+        row = self.index.iloc[i]
+        f = self._shards().read(row["shard"], str(row["route"]), int(row["index"]))
+        return self._item(f)
+
+    def _shards(self) -> ShardCache:
         if self.cache is None:  # one per process (DataLoader workers fork)
             self.cache = ShardCache(self.root)
-        row = self.index.iloc[i]
-        f = self.cache.read(row["shard"], str(row["route"]), int(row["index"]))
-        return self._item(f)
+        return self.cache
 
     def _item(self, f) -> Item:
         cfg = self.config
@@ -174,7 +189,7 @@ class InteractionNetDataset(Dataset):
         segs = [cv2.resize(ERFNET_LUT[s], (w, h), interpolation=cv2.INTER_NEAREST)
                 for s in f.semantic]
         (x0, x1), (y0, y1) = cfg.x_range, cfg.y_range
-        p = f.lidar[:, : cfg.lidar_raw_dim]
+        p = stack_sweeps([f.lidar] + self._past_sweeps(f), cfg.lidar_raw_dim)
         p = p[(p[:, 0] >= x0) & (p[:, 0] < x1) & (p[:, 1] >= y0) & (p[:, 1] < y1)]
         on_grid = ((f.box[:, 0] >= x0) & (f.box[:, 0] < x1) & (f.box[:, 1] >= y0)
                    & (f.box[:, 1] < y1))
@@ -207,6 +222,22 @@ class InteractionNetDataset(Dataset):
             agent_size=torch.from_numpy(size[keep]),
             stop=float(f.stop),
         )
+
+
+    def _past_sweeps(self, f) -> list[np.ndarray | None]:
+        """Slices 1..lidar_sweeps-1 of frame ``f``: the LiDAR of the frames ``k *
+        sweep_frames`` earlier in its route, in the ego frame of ``f`` (None: no such frame)."""
+        out: list[np.ndarray | None] = []
+        for k in range(1, self.config.lidar_sweeps):
+            key = (str(f.route), int(f.index) - k * self.sweep_frames)
+            shard = self.shard_of.get(key)
+            if shard is None:
+                out.append(None)
+                continue
+            m = self._shards().members(shard, key[1], only=("lidar", "ego_pose"))
+            then = np.ascontiguousarray(m["lidar"].T, dtype=np.float32)
+            out.append(move_sweep(then, m["ego_pose"], f.ego_pose))
+        return out
 
 
 def _pad_future(xy: np.ndarray, valid: np.ndarray) -> np.ndarray:

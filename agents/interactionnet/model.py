@@ -58,10 +58,11 @@ class InteractionNet(nn.Module):
         self, points: torch.Tensor, batch_index: torch.Tensor, b: int
     ) -> torch.Tensor:
         """Indices of the points used: on the BEV grid (the others never reach a pillar), at
-        most ``max_points`` per sample, evenly spaced in the sensor's order."""
+        most ``max_points`` per sample and LiDAR slice (``max_points * lidar_sweeps`` per
+        sample, evenly spaced over the slices in order), as the sensor ordered them."""
         _, _, on_grid = self.pillars.pillar_index(points[:, :2])
         keep = on_grid.nonzero(as_tuple=True)[0]  # (P',)
-        cap = self.config.max_points
+        cap = self.config.max_points * self.config.lidar_sweeps
         if cap <= 0 or keep.numel() <= cap:
             return keep
         parts = []

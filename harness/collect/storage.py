@@ -321,8 +321,10 @@ class ShardCache:
         self.root, self.size = Path(root), size
         self.open: dict[str, Any] = {}
 
-    def members(self, shard: str, index: int) -> dict[str, np.ndarray]:
-        """All members of frame ``index`` in ``shard`` (a path relative to the root)."""
+    def members(self, shard: str, index: int,
+                only: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+        """The members of frame ``index`` in ``shard`` (a path relative to the root): all of
+        them, or only those named in ``only`` (e.g. ``("lidar", "ego_pose")``)."""
         npz = self.open.pop(shard, None)
         if npz is None:
             try:
@@ -335,7 +337,8 @@ class ShardCache:
                 self.open.pop(oldest).close()
         self.open[shard] = npz  # most recent last
         prefix = f"{index:05d}."
-        names = [n for n in npz.files if n.startswith(prefix)]
+        names = [n for n in npz.files if n.startswith(prefix)
+                 and (only is None or n[len(prefix):] in only)]
         if not names:
             raise StorageError(f"shard {self.root / shard} has no frame {index}")
         try:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -162,11 +163,12 @@ def test_a_few_ticks_in_the_world(tiny, tmp_path):
     plan = world_plan(world.route)
     gps = gps_plan(plan, lambda x, y, z: dict(zip(("lat", "lon", "z"), world_to_gnss(x, y, z))))
     agent.set_global_plan(gps, plan)
-    published, image_frames, bev_calls = [], [], []
+    published, image_frames, bev_calls, lidar_frames = [], [], [], []
     agent.model.bev_head.register_forward_hook(lambda *a: bev_calls.append(1))
     for _ in range(4):
         data = rig.render(state)
         image_frames.append(data["rgb_front"][0])
+        lidar_frames.append(data["lidar"][0])
         control = agent.run_step(data, state.t)
         validate_control(control)
         if agent.predictions is not None:
@@ -177,6 +179,9 @@ def test_a_few_ticks_in_the_world(tiny, tmp_path):
     assert not bev_calls  # the BEV map is a training head: driving skips it
     # The cameras render at the model's rate (sensor_tick 0.1 s): each image serves 2 ticks.
     assert image_frames[0] == image_frames[1] != image_frames[2] == image_frames[3]
+    # Each new 10 Hz sweep is kept once for the later time slices.
+    assert [k.frame for k in agent.sweeps.kept] == sorted(set(lidar_frames))
+    assert len(agent.sweeps.kept) == 2
     assert len(published) == 2
     for preds in published:
         assert all(k < 0 for k in preds)
@@ -251,7 +256,36 @@ def test_wrapper_turns_a_plan_into_control_and_world_predictions(tiny, tmp_path,
                                atol=1e-3)
 
 
+def _lidar_data(agent, frame, cloud):
+    data = {"lidar": (frame, np.asarray(cloud, np.float32))}
+    for s in agent.sensors():
+        if s["type"] == "sensor.camera.rgb":
+            data[s["id"]] = (frame, np.zeros((s["height"], s["width"], 3), np.uint8))
+    return data
+
+
+def test_older_sweeps_reach_the_model_moved_to_now_and_time_coded(tiny, tmp_path):
+    agent = InteractionNetAgent()
+    agent.setup(str(_save_tiny(tiny, tmp_path / "m.pt")))  # 3 slices, 0.25 s apart
+    mount_z = float(agent._lidar["z"])
+    north = np.pi / 2  # the ego drives north (world +y): ego x forward = world +y
+    # (frame, t s, ego y m, one sensor-frame point): a static world point seen from each pose
+    sweeps = [(0, 0.0, 0.0, [10.0, 0.0, -1.0, 0.5]), (4, 0.2, 1.6, [20.0, 1.0, -1.0, 0.7]),
+              (6, 0.3, 2.4, [5.0, 1.0, -1.0, 0.9]), (10, 0.5, 4.0, [3.0, 3.0, -1.0, 0.2])]
+    for frame, t, y, point in sweeps:
+        data = _lidar_data(agent, frame, [point])
+        pose = np.array([0.0, y, north])
+        agent.sweeps.add(frame, t, pose, agent._lidar_ego(data, 10.0))
+    x = agent._model_input(data, 0, np.zeros(2), 1.0, pose)
+    assert x.points.shape == (3, 7)  # 0.25 s: the 0.2 and 0.3 s old sweeps tie, the older wins
+    np.testing.assert_allclose(x.points.numpy(), [
+        [3.0, 3.0, mount_z - 1.0, 0.2, 1, 0, 0],  # now
+        [20.0 - 2.4, 1.0, mount_z - 1.0, 0.7, 0, 1, 0],  # 0.3 s old: 2.4 m driven since
+        [10.0 - 4.0, 0.0, mount_z - 1.0, 0.5, 0, 0, 1]], atol=1e-5)  # 0.5 s old: 4 m
+
+
 def test_lidar_points_reach_the_model_in_the_ego_frame_and_inside_the_grid(tiny, tmp_path):
+    tiny = replace(tiny, lidar_sweeps=1, lidar_raw_dim=4)  # one sweep, no time code
     agent = InteractionNetAgent()
     agent.setup(str(_save_tiny(tiny, tmp_path / "m.pt")))
     mount_z = float(agent._lidar["z"])  # the LiDAR sits above the ego origin, not rotated
@@ -263,7 +297,7 @@ def test_lidar_points_reach_the_model_in_the_ego_frame_and_inside_the_grid(tiny,
     for s in agent.sensors():
         if s["type"] == "sensor.camera.rgb":
             data[s["id"]] = (0, np.zeros((s["height"], s["width"], 3), np.uint8))
-    x = agent._model_input(data, 0, np.zeros(2), 1.0)
+    x = agent._model_input(data, 0, np.zeros(2), 1.0, np.zeros(3))
     assert x.points.dtype == torch.float32 and x.points.shape == (2, tiny.lidar_raw_dim)
     np.testing.assert_allclose(x.points.numpy(), [[1.0, 2.0, mount_z - 1.0, 0.5],
                                                   [x0, y0, mount_z, 0.25]], atol=1e-6)

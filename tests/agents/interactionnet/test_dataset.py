@@ -22,6 +22,7 @@ from harness.sensors.semantic import SemanticClass
 
 def test_items_round_trip_a_collected_sample(tmp_path, tiny):
     frames = write_random_collection(tmp_path, (4,))
+    tiny = dataclasses.replace(tiny, lidar_sweeps=1, lidar_raw_dim=4)  # this frame's sweep only
     ds = InteractionNetDataset(tmp_path, tiny)
     assert len(ds) == 3  # the last frame has no full future
     it = ds[1]
@@ -94,3 +95,41 @@ def test_route_split_holds_out_whole_routes():
     assert val == ["4", "9"] and not set(train) & set(val) and len(train) == 8
     assert route_split(["a"], 0.5) == (["a"], [])
     assert route_split(["a", "b", "c"], 0.1) == (["a", "b", "c"], [])  # fewer than 10 routes
+
+
+def _world_from_ego(xy, pose):
+    """Explicit ego (x forward, y right) -> world (yaw CCW) for the checks below."""
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    return np.stack([pose[0] + c * xy[:, 0] + s * xy[:, 1],
+                     pose[1] + s * xy[:, 0] - c * xy[:, 1]], -1)
+
+
+def test_items_stack_the_earlier_sweeps_of_the_route_moved_to_now(tmp_path, tiny):
+    frames = write_random_collection(tmp_path, (4,))  # 4 Hz, 2 frames per shard
+    assert tiny.lidar_sweeps == 3 and tiny.sweep_gap_s == 0.25  # slices 1 frame apart
+    ds = InteractionNetDataset(tmp_path, tiny)
+    (x0, x1), (y0, y1) = tiny.x_range, tiny.y_range
+    now = frames[2]
+    want = []
+    for k, f in enumerate([frames[2], frames[1], frames[0]]):  # frames 1, 0: other shards
+        world = _world_from_ego(f.lidar[:, :2].astype(np.float64), f.ego_pose)
+        c, s = np.cos(now.ego_pose[2]), np.sin(now.ego_pose[2])
+        d = world - now.ego_pose[:2]
+        xy = np.stack([c * d[:, 0] + s * d[:, 1], s * d[:, 0] - c * d[:, 1]], -1)
+        code = np.zeros((len(xy), 3))
+        code[:, k] = 1.0
+        rows = np.concatenate([xy, f.lidar[:, 2:4], code], 1)
+        want.append(rows[(xy[:, 0] >= x0) & (xy[:, 0] < x1) & (xy[:, 1] >= y0) & (xy[:, 1] < y1)])
+    got = ds[2].points.numpy()
+    assert got.shape[1] == 7
+    np.testing.assert_allclose(got, np.concatenate(want), atol=0.05)  # stored as float16
+    first = ds[0].points.numpy()  # nothing recorded before the route's first frame
+    assert len(first) and (first[:, 4] == 1).all() and (first[:, 5:] == 0).all()
+
+
+def test_sweep_gap_must_be_whole_recorded_frames(tmp_path, tiny):
+    write_random_collection(tmp_path, (3,))
+    with pytest.raises(ValueError, match="not whole frames apart"):
+        InteractionNetDataset(tmp_path, dataclasses.replace(tiny, sweep_gap_s=0.3))
+    one = dataclasses.replace(tiny, lidar_sweeps=1, lidar_raw_dim=4)
+    assert InteractionNetDataset(tmp_path, one)[0].points.shape[1] == 4
