@@ -52,8 +52,6 @@ def config_from_dict(data: dict[str, Any]) -> InteractionNetConfig:
         raise CheckpointError(f"checkpoint config has unknown fields {unknown} (written by "
                               "another version of the model)")
     values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
-    if "lidar_sweeps" not in values:  # written before temporal LiDAR: one sweep, no time code
-        values.update(lidar_sweeps=1, sweep_gap_s=0.25)
     try:
         return InteractionNetConfig(**values)
     except (TypeError, ValueError) as e:

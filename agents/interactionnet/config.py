@@ -77,7 +77,9 @@ class InteractionNetConfig:
         lidar_raw_dim: columns of a LiDAR point: x, y, z, intensity, then a one-hot time
             code of its slice when ``lidar_sweeps`` > 1 (so 4, or 4 + ``lidar_sweeps``).
         lidar_sweeps: LiDAR time slices per sample, the current sweep first, each earlier
-            one moved into the ego frame of now (:mod:`.sweeps`; paper silent; LAV: 3).
+            one moved into the ego frame of now (:mod:`.sweeps`). Paper: 1 (the current
+            sweep L_t); LAV: 3. Both presets keep the paper's 1; 3 is an experiment
+            (``ib-train --lidar-sweeps 3``).
         sweep_gap_s: time between slices, s (LAV: 0.25, its 4 Hz sample rate).
         max_points: at most this many on-grid points per sample and LiDAR slice are used,
             evenly spaced in the sensor's order (0 = all; LAV keeps all). Painting and pillars
@@ -140,8 +142,8 @@ class InteractionNetConfig:
     name: str = "paper"
     num_cameras: int = 3
     image_hw: tuple[int, int] = (288, 256)
-    lidar_raw_dim: int = 7
-    lidar_sweeps: int = 3
+    lidar_raw_dim: int = 4
+    lidar_sweeps: int = 1
     sweep_gap_s: float = 0.25
     max_points: int = 0
     seg_channels: tuple[int, int, int] = (16, 64, 128)
@@ -335,6 +337,15 @@ CPU_DEVIATIONS: dict[str, str] = {
 
 PRESETS: dict[str, InteractionNetConfig] = {"paper": PAPER, "cpu": CPU}
 """Named presets, for command lines."""
+
+
+def with_sweeps(config: InteractionNetConfig, sweeps: int) -> InteractionNetConfig:
+    """``config`` reading ``sweeps`` LiDAR time slices (point columns to match), a new object;
+    the name gets ``-s<sweeps>`` unless it is the paper's one sweep."""
+    if sweeps == config.lidar_sweeps:
+        return config
+    return replace(config, name=config.name + (f"-s{sweeps}" if sweeps > 1 else ""),
+                   lidar_sweeps=sweeps, lidar_raw_dim=4 if sweeps == 1 else 4 + sweeps)
 
 
 def ablation(config: InteractionNetConfig, variant: Ablation) -> InteractionNetConfig:

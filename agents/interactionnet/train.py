@@ -35,7 +35,7 @@ from torch.utils.data import DataLoader
 from tqdm import tqdm
 
 from . import checkpoint as ckpt
-from .config import PRESETS, Ablation, InteractionNetConfig, ablation
+from .config import PRESETS, Ablation, InteractionNetConfig, ablation, with_sweeps
 from .dataset import InteractionNetDataset, collate_fn, route_split
 from .losses import LossTerms
 from .model import InteractionNet
@@ -308,6 +308,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="I: no local transformer, II: no global, III: neither")
     p.add_argument("--epochs", default="6", metavar="N|P,J,X",
                    help="epochs per stage, or one number per stage for --stage all")
+    p.add_argument("--lidar-sweeps", type=int, default=None, metavar="S",
+                   help="LiDAR time slices 0.25 s apart (paper and presets: 1; LAV: 3)")
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--val-fraction", type=float, default=0.1)
@@ -335,6 +337,10 @@ def _settings(args: argparse.Namespace) -> tuple[InteractionNetConfig, TrainSett
     if args.batch_size < 1 or args.lr <= 0 or not 0 <= args.val_fraction < 1:
         raise InputError("--batch-size must be >= 1, --lr > 0, --val-fraction in [0, 1)")
     config = PRESETS[args.preset]
+    if args.lidar_sweeps is not None:
+        if not 1 <= args.lidar_sweeps <= 8:
+            raise InputError(f"--lidar-sweeps {args.lidar_sweeps}: give 1 to 8 slices")
+        config = with_sweeps(config, args.lidar_sweeps)
     if args.ablation:
         config = ablation(config, Ablation(args.ablation))
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()

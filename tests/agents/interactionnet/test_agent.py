@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -17,6 +16,7 @@ from agents.interactionnet.agent import (
     _to_ego,
     _to_world,
 )
+from agents.interactionnet.config import with_sweeps
 from agents.interactionnet.model import InteractionNet
 from agents.interactionnet.navigation import compass_to_yaw, to_ego
 from harness.world.control import validate_control
@@ -156,7 +156,7 @@ def test_a_few_ticks_in_the_world(tiny, tmp_path):
 
     route = load_suite("smoke").routes[0]
     agent = InteractionNetAgent()
-    agent.setup(str(_save_tiny(tiny, tmp_path / "m.pt")))
+    agent.setup(str(_save_tiny(with_sweeps(tiny, 3), tmp_path / "m.pt")))  # LAV's 3 slices
     world = World()
     state = world.reset(route, route.seed)
     rig = SensorRig(agent.sensors(), world.map, route.weather, route.daytime, route.seed)
@@ -266,7 +266,7 @@ def _lidar_data(agent, frame, cloud):
 
 def test_older_sweeps_reach_the_model_moved_to_now_and_time_coded(tiny, tmp_path):
     agent = InteractionNetAgent()
-    agent.setup(str(_save_tiny(tiny, tmp_path / "m.pt")))  # 3 slices, 0.25 s apart
+    agent.setup(str(_save_tiny(with_sweeps(tiny, 3), tmp_path / "m.pt")))  # 0.25 s apart
     mount_z = float(agent._lidar["z"])
     north = np.pi / 2  # the ego drives north (world +y): ego x forward = world +y
     # (frame, t s, ego y m, one sensor-frame point): a static world point seen from each pose
@@ -285,7 +285,6 @@ def test_older_sweeps_reach_the_model_moved_to_now_and_time_coded(tiny, tmp_path
 
 
 def test_lidar_points_reach_the_model_in_the_ego_frame_and_inside_the_grid(tiny, tmp_path):
-    tiny = replace(tiny, lidar_sweeps=1, lidar_raw_dim=4)  # one sweep, no time code
     agent = InteractionNetAgent()
     agent.setup(str(_save_tiny(tiny, tmp_path / "m.pt")))
     mount_z = float(agent._lidar["z"])  # the LiDAR sits above the ego origin, not rotated

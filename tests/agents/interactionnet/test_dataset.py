@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from agents.interactionnet.config import Behavior, BevClass, DetClass, SegClass
+from agents.interactionnet.config import Behavior, BevClass, DetClass, SegClass, with_sweeps
 from agents.interactionnet.dataset import (
     InteractionNetDataset,
     collate_fn,
@@ -22,7 +22,6 @@ from harness.sensors.semantic import SemanticClass
 
 def test_items_round_trip_a_collected_sample(tmp_path, tiny):
     frames = write_random_collection(tmp_path, (4,))
-    tiny = dataclasses.replace(tiny, lidar_sweeps=1, lidar_raw_dim=4)  # this frame's sweep only
     ds = InteractionNetDataset(tmp_path, tiny)
     assert len(ds) == 3  # the last frame has no full future
     it = ds[1]
@@ -106,7 +105,7 @@ def _world_from_ego(xy, pose):
 
 def test_items_stack_the_earlier_sweeps_of_the_route_moved_to_now(tmp_path, tiny):
     frames = write_random_collection(tmp_path, (4,))  # 4 Hz, 2 frames per shard
-    assert tiny.lidar_sweeps == 3 and tiny.sweep_gap_s == 0.25  # slices 1 frame apart
+    tiny = with_sweeps(tiny, 3)  # LAV's 3 slices, 0.25 s = 1 recorded frame apart
     ds = InteractionNetDataset(tmp_path, tiny)
     (x0, x1), (y0, y1) = tiny.x_range, tiny.y_range
     now = frames[2]
@@ -130,6 +129,5 @@ def test_items_stack_the_earlier_sweeps_of_the_route_moved_to_now(tmp_path, tiny
 def test_sweep_gap_must_be_whole_recorded_frames(tmp_path, tiny):
     write_random_collection(tmp_path, (3,))
     with pytest.raises(ValueError, match="not whole frames apart"):
-        InteractionNetDataset(tmp_path, dataclasses.replace(tiny, sweep_gap_s=0.3))
-    one = dataclasses.replace(tiny, lidar_sweeps=1, lidar_raw_dim=4)
-    assert InteractionNetDataset(tmp_path, one)[0].points.shape[1] == 4
+        InteractionNetDataset(tmp_path, dataclasses.replace(with_sweeps(tiny, 3), sweep_gap_s=0.3))
+    assert InteractionNetDataset(tmp_path, tiny)[0].points.shape[1] == 4  # the paper's one sweep

@@ -154,7 +154,7 @@ def test_the_bev_map_can_be_skipped_at_inference_only():
 
 
 def test_points_off_the_grid_and_beyond_the_cap_are_dropped():
-    model = InteractionNet(replace(TINY, max_points=1))  # 1 per slice x 3 slices: 3 per sample
+    model = InteractionNet(replace(TINY, max_points=3))
     pts = torch.tensor(
         [[1.0, 0.0], [30.0, 0.0], [2.0, 0.0], [3.0, 0.0], [4.0, 0.0], [5.0, 0.0], [1.0, 1.0]]
     )  # x = 30 m is off the TINY grid (x < 24)

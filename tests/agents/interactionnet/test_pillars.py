@@ -43,8 +43,7 @@ def test_pillar_index_layout():
 
 
 def test_canvas_is_the_max_of_point_features_per_pillar():
-    cfg = replace(CPU, x_range=(-8.0, 24.0), y_range=(-16.0, 16.0),  # 64 x 64 pillars
-                  lidar_sweeps=1, lidar_raw_dim=4)  # x, y, z, intensity
+    cfg = replace(CPU, x_range=(-8.0, 24.0), y_range=(-16.0, 16.0))  # 64 x 64 pillars
     enc = PillarEncoder(cfg).eval()
     g = torch.Generator().manual_seed(2)
     pts = torch.rand(500, 4, generator=g) * torch.tensor([32.0, 32.0, 2.0, 1.0])
@@ -69,7 +68,7 @@ def test_canvas_is_the_max_of_point_features_per_pillar():
 
 
 def test_empty_and_single_point_clouds():
-    enc = PillarEncoder(replace(CPU, lidar_sweeps=1, lidar_raw_dim=4)).train()
+    enc = PillarEncoder(CPU).train()
     empty = enc(torch.zeros(0, 4), torch.zeros(0, dtype=torch.long), torch.zeros(0, 5), 1)
     assert empty.shape == (1, 16, 128, 128) and empty.abs().sum() == 0
     one = enc(torch.tensor([[5.0, 0.0, 0.0, 1.0]]), torch.zeros(1).long(), torch.zeros(1, 5), 1)

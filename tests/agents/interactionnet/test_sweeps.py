@@ -10,7 +10,7 @@ import pytest
 
 from agents.interactionnet import checkpoint as ckpt
 from agents.interactionnet.agent import DEFAULT_CHECKPOINT
-from agents.interactionnet.config import CPU, PAPER
+from agents.interactionnet.config import CPU, PAPER, with_sweeps
 from agents.interactionnet.sweeps import SweepBuffer, move_sweep, stack_sweeps
 
 
@@ -56,16 +56,19 @@ def test_buffer_picks_sweeps_nearest_each_slice_age():
 
 
 def test_config_checks_the_point_columns():
-    assert PAPER.lidar_sweeps == CPU.lidar_sweeps == 3 and CPU.lidar_raw_dim == 7
+    # The paper reads the current sweep L_t only; both presets keep it.
+    assert PAPER.lidar_sweeps == CPU.lidar_sweeps == 1 and CPU.lidar_raw_dim == 4
+    three = with_sweeps(CPU, 3)
+    assert (three.name, three.lidar_raw_dim) == ("cpu-s3", 7)
+    assert with_sweeps(three, 1).lidar_raw_dim == 4
     with pytest.raises(ValueError, match="lidar_raw_dim=7"):
-        replace(CPU, lidar_raw_dim=4)
+        replace(CPU, lidar_sweeps=3)
     with pytest.raises(ValueError, match="lidar_raw_dim=4"):
-        replace(CPU, lidar_sweeps=1)
-    assert replace(CPU, lidar_sweeps=1, lidar_raw_dim=4).lidar_raw_dim == 4
+        replace(three, lidar_sweeps=1)
 
 
 def test_checkpoints_from_before_temporal_lidar_load_as_one_sweep():
-    old = ckpt.config_to_dict(replace(CPU, lidar_sweeps=1, lidar_raw_dim=4))
+    old = ckpt.config_to_dict(CPU)
     del old["lidar_sweeps"], old["sweep_gap_s"]
     cfg = ckpt.config_from_dict(old)
     assert cfg.lidar_sweeps == 1 and cfg.lidar_raw_dim == 4

@@ -133,9 +133,13 @@ def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsy
                 "--quiet",
                 "--threads",
                 "1",
+                "--lidar-sweeps",
+                "3",
             ]
         )
     assert e.value.code == 0 and (out / "model.pt").is_file()
+    config = ckpt.load(out / "model.pt")["config"]  # LAV's temporal LiDAR, as an option
+    assert (config["name"], config["lidar_sweeps"], config["lidar_raw_dim"]) == ("cpu-s3", 3, 7)
     (out / "last.pt").write_bytes(b"garbage")
     with pytest.raises(SystemExit) as e:
         main(["--stage", "perception", "--data", str(data), "--out", str(out), "--resume"])
@@ -149,6 +153,7 @@ def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsy
         (["--stage", "jpp"], "perception.pt does not exist"),
         (["--stage", "all", "--epochs", "1,2"], "need 3 positive"),
         (["--stage", "perception", "--resume"], "last.pt does not exist"),
+        (["--stage", "perception", "--lidar-sweeps", "0"], "give 1 to 8 slices"),
     ],
 )
 def test_cli_bad_input_is_one_line_exit_2(data, tmp_path, capsys, argv, words):
