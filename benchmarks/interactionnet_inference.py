@@ -26,6 +26,7 @@ from pathlib import Path
 import torch
 
 from agents.interactionnet import PRESETS, InteractionNet
+from agents.interactionnet.config import with_sweeps
 from agents.interactionnet.synthetic import synthetic_batch
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "interactionnet.md"
@@ -67,18 +68,21 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=50)
     parser.add_argument("--warmup", type=int, default=5)
     parser.add_argument("--points", type=int, default=8000, help="LiDAR points per tick")
+    parser.add_argument("--lidar-sweeps", type=int, default=1,
+                        help="LiDAR time slices (an option; the paper and presets read 1)")
     parser.add_argument("--breakdown", action="store_true", help="per-module medians")
     parser.add_argument("--write-docs", action="store_true", help="record in the docs")
     parser.add_argument(
         "--no-bev-seg", action="store_true", help="skip the BEV map, as a driving agent may"
     )
     args = parser.parse_args()
-    if args.repeats < 1 or args.points < 1:
-        parser.error("--repeats and --points must be >= 1")
+    if args.repeats < 1 or args.points < 1 or not 1 <= args.lidar_sweeps <= 8:
+        parser.error("--repeats and --points must be >= 1, --lidar-sweeps in 1..8")
 
     torch.set_num_threads(1)
     torch.manual_seed(0)
-    config = replace(PRESETS[args.preset], det_min_score=0.0)  # always max_others vehicles
+    config = replace(with_sweeps(PRESETS[args.preset], args.lidar_sweeps),
+                     det_min_score=0.0)  # always max_others vehicles
     model = InteractionNet(config).eval()
     batch, _ = synthetic_batch(config, batch_size=1, num_points=args.points)
     times: dict[str, list[float]] = {}
@@ -108,7 +112,8 @@ def main() -> None:
     print(f"interactionnet preset={args.preset} threads=1 batch=1 {line}")
     if args.write_docs:
         argv = [a for a in sys.argv[1:] if a not in ("--write-docs", "--breakdown")]
-        tag = f"- `{args.preset}`, {args.points} points" + (
+        sweeps = f" in {args.lidar_sweeps} LiDAR slices" if args.lidar_sweeps > 1 else ""
+        tag = f"- `{args.preset}`, {args.points} points{sweeps}" + (
             ", no BEV map:" if args.no_bev_seg else ":"
         )
         write_docs(tag, line, " ".join([".venv/bin/python", sys.argv[0], *argv]))
