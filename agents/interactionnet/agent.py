@@ -293,7 +293,7 @@ class InteractionNetAgent(AutonomousAgent):
         command = int(behavior(road_option))
         if self.config.lidar_sweeps > 1:  # keep each new sweep for the later time slices
             lidar_frame = int(input_data[self._lidar["id"]][0])
-            if not self.sweeps.kept or self.sweeps.kept[-1].frame != lidar_frame:
+            if self.sweeps.is_new(lidar_frame):  # the rig repeats a sweep between rotations
                 self.sweeps.add(lidar_frame, timestamp, pose,
                                 self._lidar_ego(input_data, SWEEP_MARGIN_M))
         frame = int(input_data[self._rgb_ids[0]][0])

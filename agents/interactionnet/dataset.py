@@ -148,7 +148,8 @@ class InteractionNetDataset(Dataset):
             raise ValueError(f"{root}: recorded futures have {horizon} steps at {fps:g} Hz, "
                              f"the model needs {config.num_waypoints} at "
                              f"{config.waypoint_hz:g} Hz; re-collect with --horizon {self.need}")
-        index = read_index(self.root)
+        every = read_index(self.root)
+        index = every
         if routes is not None:
             index = index[index["route"].isin([str(r) for r in routes])]
         if require_full_future:
@@ -159,9 +160,11 @@ class InteractionNetDataset(Dataset):
             raise ValueError(f"{root}: recorded at {fps:g} Hz, so LiDAR slices "
                              f"{config.sweep_gap_s:g} s apart are not whole frames apart")
         self.sweep_frames = round(gap) if config.lidar_sweeps > 1 else 0
-        every = read_index(self.root)  # past frames of a kept sample may be left out of it
-        self.shard_of = {(str(r), int(i)): str(sh) for r, i, sh in
-                         zip(every["route"], every["index"], every["shard"])}
+        # every frame's shard, not only the kept ones': a kept sample's past frames may be
+        # left out of ``index`` (another route subset, no full future)
+        self.shard_of = {} if config.lidar_sweeps == 1 else {
+            (str(r), int(i)): str(sh)
+            for r, i, sh in zip(every["route"], every["index"], every["shard"])}
         self.projections = camera_projections(self.manifest["sensors"], config.image_hw)
         if self.projections.shape[0] != config.num_cameras:
             raise ValueError(f"{root}: {self.projections.shape[0]} RGB cameras recorded, the "
@@ -222,7 +225,6 @@ class InteractionNetDataset(Dataset):
             agent_size=torch.from_numpy(size[keep]),
             stop=float(f.stop),
         )
-
 
     def _past_sweeps(self, f) -> list[np.ndarray | None]:
         """Slices 1..lidar_sweeps-1 of frame ``f``: the LiDAR of the frames ``k *

@@ -77,9 +77,13 @@ class SweepBuffer:
         self.sweeps, self.gap_s = sweeps, gap_s
         self.kept: list[_Sweep] = []
 
+    def is_new(self, frame: int) -> bool:
+        """Whether sensor ``frame`` is not the newest kept sweep (so :meth:`add` would keep it)."""
+        return not self.kept or self.kept[-1].frame != frame
+
     def add(self, frame: int, t: float, pose: np.ndarray, points: np.ndarray) -> None:
         """Keep the sweep of sensor ``frame`` (ignored if already kept); drop what is too old."""
-        if self.kept and self.kept[-1].frame == frame:
+        if not self.is_new(frame):
             return
         self.kept.append(_Sweep(frame, t, np.asarray(pose, np.float64), points))
         horizon = (self.sweeps - 0.5) * self.gap_s + 1e-6
