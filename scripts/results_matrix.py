@@ -9,8 +9,10 @@ repetitions only drives the new ones). Then ``ib-report``
 merges every run directory under ``results/matrix`` into
 ``docs/results/leaderboard.{csv,md,png}``, and the markdown table is copied into
 ``docs/results.md`` between ``<!-- results:begin -->`` and ``<!-- results:end -->``,
-with the commands that produced it. Nothing is tuned here: the agents and suites are
-evaluated as shipped.
+with the commands that produced it and the commit whose code drove each. The run
+directories are committed (``.gitignore`` keeps ``results/matrix``), so ``--report-only``
+rebuilds the table on a fresh clone and a later machine resumes a run where it stopped.
+Nothing is tuned here: the agents and suites are evaluated as shipped.
 """
 
 from __future__ import annotations
@@ -50,6 +52,19 @@ def _eval(suite: str, agent: str, reps: int, workers: int) -> tuple[list[str], f
     return cmd, time.perf_counter() - start, kept
 
 
+def _commit(root: Path = ROOT) -> str:
+    """The code that drives a run: the short commit of ``root``, ``+changes`` when tracked
+    files differ from it, or ``unknown`` outside a git checkout."""
+    def git(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True)
+
+    head = git("rev-parse", "--short=7", "HEAD")
+    if head.returncode != 0:
+        return "unknown"
+    dirty = git("status", "--porcelain", "--untracked-files=no").stdout.strip()
+    return head.stdout.strip() + ("+changes" if dirty else "")
+
+
 def _shown(arg: str) -> str:
     """One argument as the docs show it: tools by name, paths relative to the repository."""
     if arg.startswith(str(BIN)):
@@ -84,10 +99,11 @@ def main(argv: list[str] | None = None) -> int:
     if not args.report_only:
         for suite in args.suites:
             for agent in args.agents:
+                code = _commit()
                 cmd, wall, kept = _eval(suite, agent, args.repetitions, args.workers)
                 shown = " ".join(_shown(c) for c in cmd)
-                note = f" (for the new records; {kept} were kept from before)" if kept else ""
-                done[f"{suite}/{agent}"] = f"- `{shown}`: {wall:.0f} s{note}"
+                note = f"; {kept} records were kept from before" if kept else ""
+                done[f"{suite}/{agent}"] = f"- `{shown}`: {wall:.0f} s (code {code}{note})"
                 print(done[f"{suite}/{agent}"], flush=True)
                 log.write_text("".join(f"{k}\t{v}\n" for k, v in sorted(done.items())))
     lines = [done[k] for k in sorted(done)]

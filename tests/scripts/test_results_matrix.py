@@ -51,3 +51,25 @@ def test_kept_counts_the_records_of_a_run(tmp_path):
     write_run(tmp_path, done, agent="a", suite="s", profile="lb1", repetitions=1,
               total_routes=5)
     assert rm._kept(tmp_path) == 3
+
+
+def test_commit_names_the_code_and_flags_changes(tmp_path):
+    import subprocess
+
+    assert rm._commit(tmp_path) == "unknown"  # not a git checkout
+
+    def git(*args):
+        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args],
+                       cwd=tmp_path, check=True, capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / "a.py").write_text("x = 1\n")
+    git("add", "a.py")
+    git("commit", "-q", "-m", "one")
+    head = subprocess.run(["git", "rev-parse", "--short=7", "HEAD"], cwd=tmp_path,
+                          capture_output=True, text=True).stdout.strip()
+    assert rm._commit(tmp_path) == head
+    (tmp_path / "new.txt").write_text("untracked files are not the code\n")
+    assert rm._commit(tmp_path) == head
+    (tmp_path / "a.py").write_text("x = 2\n")
+    assert rm._commit(tmp_path) == head + "+changes"
