@@ -18,6 +18,7 @@ Nothing is tuned here: the agents and suites are evaluated as shipped.
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 import sys
 import time
@@ -31,37 +32,68 @@ BOARD = ROOT / "docs" / "results" / "leaderboard.csv"
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 
 
-def _kept(out: Path) -> int:
-    """Records already in the run directory ``out`` (0 for a new run)."""
+def _progress(out: Path) -> tuple[int, int]:
+    """(records written, records expected) of the run directory ``out``; (0, 0) for none."""
     from metrics.io import read_run
 
-    return len(read_run(out)[0]) if (out / "results.json").is_file() else 0
+    if not (out / "results.json").is_file():
+        return 0, 0
+    results, meta = read_run(out)
+    return len(results), meta.total_routes
 
 
-def _eval(suite: str, agent: str, reps: int, workers: int) -> tuple[list[str], float, int]:
+def _finished(out: Path) -> bool:
+    """True for a run directory with every record written (a partial run stays out of the
+    table: its missing records would count as DS 0)."""
+    done, total = _progress(out)
+    return 0 < total == done
+
+
+def _eval(suite: str, agent: str, reps: int, workers: int) -> dict:
+    """Drive (or resume) one run; returns its sitting for the log. Exit 130 (Ctrl-C or
+    SIGTERM on ``ib-eval``) is a sitting too: the records so far stay, for a later resume."""
     out = MATRIX / suite / agent
     cmd = [str(BIN / "ib-eval"), "--suite", suite, "--agent", agent, "--repetitions",
            str(reps), "--workers", str(workers), "--out", str(out), "--quiet"]
-    kept = _kept(out)
+    kept, _ = _progress(out)
     if (out / "results.json").exists():
         cmd.append("--resume")
+    code = _commit()
     start = time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT)
-    if proc.returncode not in (0, 1):
+    if proc.returncode not in (0, 1, 130):
         raise SystemExit(f"ib-eval failed (exit {proc.returncode}): {' '.join(cmd)}")
-    return cmd, time.perf_counter() - start, kept
+    done, total = _progress(out)
+    return {"run": f"{suite}/{agent}", "command": " ".join(_shown(c) for c in cmd),
+            "code": code, "wall_s": round(time.perf_counter() - start, 1), "kept": kept,
+            "records": done, "total": total, "exit": proc.returncode,
+            "date": time.strftime("%Y-%m-%d")}
+
+
+def _summary(sittings: list[dict]) -> str:
+    """One doc line for a run from all its sittings (oldest first)."""
+    last = sittings[-1]
+    wall = sum(x["wall_s"] for x in sittings)
+    codes = ", ".join(dict.fromkeys(x["code"] for x in sittings))
+    when = f" in {len(sittings)} sittings" if len(sittings) > 1 else ""
+    text = f"- `{last['command']}`: {wall:.0f} s{when} (code {codes})"
+    if last["records"] < last["total"]:
+        text += f"; {last['records']} of {last['total']} records so far, not in the table"
+    return text
 
 
 def _commit(root: Path = ROOT) -> str:
     """The code that drives a run: the short commit of ``root``, ``+changes`` when tracked
-    files differ from it, or ``unknown`` outside a git checkout."""
+    files outside ``results/`` and ``docs/`` (which the matrix itself rewrites) differ from
+    it, or ``unknown`` outside a git checkout."""
     def git(*args: str) -> subprocess.CompletedProcess:
         return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True)
 
     head = git("rev-parse", "--short=7", "HEAD")
     if head.returncode != 0:
         return "unknown"
-    dirty = git("status", "--porcelain", "--untracked-files=no").stdout.strip()
+    dirty = git("status", "--porcelain", "--untracked-files=no", "--", ".",
+                ":(exclude)results", ":(exclude)docs").stdout.strip()
     return head.stdout.strip() + ("+changes" if dirty else "")
 
 
@@ -94,25 +126,38 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--report-only", action="store_true", help="only rebuild the table")
     args = p.parse_args(argv)
-    log = MATRIX / "commands.txt"  # one line per (suite, agent): the latest command
-    done = dict(ln.split("\t", 1) for ln in log.read_text().splitlines()) if log.exists() else {}
+    log = MATRIX / "sittings.json"  # every ib-eval the matrix made, oldest first
+    sittings = json.loads(log.read_text(encoding="utf-8")) if log.exists() else []
+    interrupted = False
     if not args.report_only:
         for suite in args.suites:
             for agent in args.agents:
-                code = _commit()
-                cmd, wall, kept = _eval(suite, agent, args.repetitions, args.workers)
-                shown = " ".join(_shown(c) for c in cmd)
-                note = f"; {kept} records were kept from before" if kept else ""
-                done[f"{suite}/{agent}"] = f"- `{shown}`: {wall:.0f} s (code {code}{note})"
-                print(done[f"{suite}/{agent}"], flush=True)
-                log.write_text("".join(f"{k}\t{v}\n" for k, v in sorted(done.items())))
-    lines = [done[k] for k in sorted(done)]
-    runs = sorted(str(d) for d in MATRIX.glob("*/*") if (d / "results.json").exists())
+                sitting = _eval(suite, agent, args.repetitions, args.workers)
+                sittings.append(sitting)
+                log.write_text(json.dumps(sittings, indent=1) + "\n", encoding="utf-8")
+                print(_summary([x for x in sittings if x["run"] == sitting["run"]]), flush=True)
+                if sitting["exit"] == 130:
+                    interrupted = True
+                    break
+            if interrupted:
+                break
+    by_run: dict[str, list[dict]] = {}
+    for x in sittings:
+        by_run.setdefault(x["run"], []).append(x)
+    lines = [_summary(by_run[k]) for k in sorted(by_run)]
+    runs = sorted(str(d) for d in MATRIX.glob("*/*") if _finished(d))
+    if not runs:
+        print(f"results_matrix: no finished run under {MATRIX}; the table is unchanged",
+              file=sys.stderr)
+        return 130 if interrupted else 2
     BOARD.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run([str(BIN / "ib-report"), *runs, "--out", str(BOARD)], cwd=ROOT, check=True)
     if lines:
         _write_doc(BOARD.with_suffix(".md").read_text(encoding="utf-8"), lines)
     print(BOARD.with_suffix(".md").read_text(encoding="utf-8"))
+    if interrupted:
+        print("results_matrix: interrupted; the same command resumes it", file=sys.stderr)
+        return 130
     return 0
 
 
