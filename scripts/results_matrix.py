@@ -12,6 +12,7 @@ merges every run directory under ``results/matrix`` into
 with the commands that produced it and the commit whose code drove each. The run
 directories are committed (``.gitignore`` keeps ``results/matrix``), so ``--report-only``
 rebuilds the table on a fresh clone and a later machine resumes a run where it stopped.
+A run not yet finished is listed under the table but left out of it.
 Nothing is tuned here: the agents and suites are evaluated as shipped.
 """
 
