@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import importlib.util
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -77,7 +80,7 @@ def test_the_report_leaves_partial_runs_out_of_the_table(tmp_path, monkeypatch):
     doc.write_text(f"# R\n{rm.BEGIN}\n{rm.END}\n")
     sittings = [{"run": f"s/{a}", "command": f"ib-eval --agent {a}", "code": "abc1234",
                  "wall_s": 9.0, "records": n, "total": 2} for a, n in (("done", 2), ("half", 1))]
-    (matrix / "sittings.json").write_text(__import__("json").dumps(sittings))
+    (matrix / "sittings.json").write_text(json.dumps(sittings))
     monkeypatch.setattr(rm, "MATRIX", matrix)
     monkeypatch.setattr(rm, "DOC", doc)
     monkeypatch.setattr(rm, "BOARD", tmp_path / "board" / "leaderboard.csv")
@@ -90,8 +93,6 @@ def test_the_report_leaves_partial_runs_out_of_the_table(tmp_path, monkeypatch):
 
 
 def test_commit_names_the_code_and_flags_changes(tmp_path):
-    import subprocess
-
     assert rm._commit(tmp_path) == "unknown"  # not a git checkout
 
     def git(*args):
@@ -116,9 +117,6 @@ def test_commit_names_the_code_and_flags_changes(tmp_path):
 
 
 def test_an_interrupted_run_is_logged_as_a_sitting_and_resumed_later(tmp_path, monkeypatch):
-    import json
-    import sys
-
     matrix, doc, bin_ = tmp_path / "results" / "matrix", tmp_path / "results.md", tmp_path / "b"
     bin_.mkdir()
     doc.write_text(f"# R\n{rm.BEGIN}\n{rm.END}\n")
