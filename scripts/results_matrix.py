@@ -113,8 +113,9 @@ def _write_doc(table: str, lines: list[str]) -> None:
     _, tail = rest.split(END, 1)
     body = ("Produced by `.venv/bin/python scripts/results_matrix.py` on "
             f"{time.strftime('%Y-%m-%d')}; the `ib-eval` runs it made (wall time on this "
-            "2-core machine):\n\n" + "\n".join(lines) + "\n\nThen `ib-report "
-            "results/matrix/*/* --out docs/results/leaderboard.csv`:\n\n" + table.strip())
+            "2-core machine):\n\n" + "\n".join(lines) + "\n\nThen `ib-report` over the "
+            "finished runs of `results/matrix/*/*`, `--out docs/results/leaderboard.csv`:"
+            "\n\n" + table.strip())
     DOC.write_text(f"{head}{BEGIN}\n{body}\n{END}{tail}", encoding="utf-8")
 
 
