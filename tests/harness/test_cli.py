@@ -243,14 +243,14 @@ def test_sigint_stops_cleanly_keeping_finished_records(tmp_path):
     import time
 
     exe = Path(sys.executable).parent / "ib-eval"
-    # On a starved machine the suite may end before Ctrl-C lands: each attempt makes the
-    # agent's steps slower, so the window between the first record and the last grows.
-    for attempt, step_s in enumerate(("0.005", "0.02", "0.05")):
+    for attempt in range(3):  # on a starved machine the suite may end before Ctrl-C lands
         out = tmp_path / f"run{attempt}"
         argv = [str(exe), "--suite", "smoke", "--agent", f"{FAULTS}:SlowStraight", "--quiet",
                 "--out", str(out), "--workers", "2"]
+        # A shell's background job ignores SIGINT and its children inherit that (Python keeps
+        # an inherited SIG_IGN): give ib-eval the default disposition, as a terminal would.
         proc = subprocess.Popen(argv, cwd=tmp_path, start_new_session=True,
-                                env={**os.environ, "IB_SLOW_STEP_S": step_s},
+                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and proc.poll() is None:

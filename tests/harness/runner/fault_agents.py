@@ -101,11 +101,10 @@ class SpeedReader(AutonomousAgent):
 
 
 class SlowStraight(Straight):
-    """Straight, but each step takes 5 ms of wall time (to be killed mid-suite), or
-    ``IB_SLOW_STEP_S`` seconds where that is set."""
+    """Straight, but each step takes 5 ms of wall time (to be killed mid-suite)."""
 
     def run_step(self, input_data, timestamp):
-        time.sleep(float(os.environ.get("IB_SLOW_STEP_S", "0.005")))
+        time.sleep(0.005)
         return super().run_step(input_data, timestamp)
 
 
