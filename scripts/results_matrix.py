@@ -19,6 +19,7 @@ Nothing is tuned here: the agents and suites are evaluated as shipped.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import subprocess
 import sys
@@ -131,18 +132,15 @@ def main(argv: list[str] | None = None) -> int:
     log = MATRIX / "sittings.json"  # every ib-eval the matrix made, oldest first
     sittings = json.loads(log.read_text(encoding="utf-8")) if log.exists() else []
     interrupted = False
-    if not args.report_only:
-        for suite in args.suites:
-            for agent in args.agents:
-                sitting = _eval(suite, agent, args.repetitions, args.workers)
-                sittings.append(sitting)
-                log.write_text(json.dumps(sittings, indent=1) + "\n", encoding="utf-8")
-                print(_summary([x for x in sittings if x["run"] == sitting["run"]]), flush=True)
-                if sitting["exit"] == 130:
-                    interrupted = True
-                    break
-            if interrupted:
-                break
+    todo = [] if args.report_only else itertools.product(args.suites, args.agents)
+    for suite, agent in todo:
+        sitting = _eval(suite, agent, args.repetitions, args.workers)
+        sittings.append(sitting)
+        log.write_text(json.dumps(sittings, indent=1) + "\n", encoding="utf-8")
+        print(_summary([x for x in sittings if x["run"] == sitting["run"]]), flush=True)
+        interrupted = sitting["exit"] == 130
+        if interrupted:
+            break
     by_run: dict[str, list[dict]] = {}
     for x in sittings:
         by_run.setdefault(x["run"], []).append(x)
