@@ -71,6 +71,9 @@ def main(argv: list[str] | None = None) -> int:
         if name == args.base:
             continue
         n, mean, se, w, t, lo = paired(base, scores(run, args.metric))
+        if n == 0:  # a run just started, or one on other routes: nothing to compare yet
+            print(f"{name:<20} {n:>6}  no record in common with {args.base}")
+            continue
         print(f"{name:<20} {n:>6}  {mean:>+10.2f}  {se:>8.2f}   {w}/{t}/{lo}")
     return 0
 

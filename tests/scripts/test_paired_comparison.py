@@ -44,3 +44,12 @@ def test_cli_reads_run_directories(tmp_path, capsys):
     assert row[:3] == ["b", "2", "+20.00"] and row[-1] == "1/0/1"
     assert pc.main([str(tmp_path), "--base", "zz"]) == 2
     assert "no run directory 'zz'" in capsys.readouterr().err
+
+
+def test_cli_says_so_when_a_run_shares_no_record(tmp_path, capsys):
+    _run(tmp_path / "a", "a", {("0", 0): 50.0})
+    _run(tmp_path / "b", "b", {("1", 0): 60.0})  # another route only: no pair
+    assert pc.main([str(tmp_path), "--base", "a"]) == 0
+    row = capsys.readouterr().out.splitlines()[-1]
+    assert row.split()[:2] == ["b", "0"] and "no record in common with a" in row
+    assert "nan" not in row
