@@ -1,0 +1,109 @@
+"""Where the ego hit the layout: each layout contact of a run, placed on its planned route.
+
+    .venv/bin/python scripts/layout_contacts.py results/matrix/town05-short-like/interactionnet \
+        [more run directories] [--after-m 40]
+
+For every ``collisions_layout`` event of every record (``metrics.io.read_run``), the script
+finds the nearest point of the route's dense plan (``TownMap.plan_route`` on the suite's
+keypoints, the plan the agent was given) and prints the distance to it, the arc length there,
+what was hit (sidewalk, verge or building, from the id bases of
+``harness.world.collisions``; a parked car otherwise) and the last turn command of the plan
+within ``--after-m`` metres before that point. The summary line counts the contacts that
+follow a left or right turn: contacts far from the route just after a turn are an agent that
+ran wide off it, not a lane that touches the curb (that would be near the route, on a straight).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from harness.world.collisions import BUILDING_ID, SIDEWALK_ID, VERGE_ID  # noqa: E402
+from harness.world.layout import DenseRoute, RoadOption  # noqa: E402
+from metrics.records import EventKind  # noqa: E402
+
+TURNS = (RoadOption.LEFT, RoadOption.RIGHT)
+
+
+def what(other_id: int | None) -> str:
+    """The kind of layout thing behind a contact's id (see ``harness.world.collisions``)."""
+    if other_id is None or other_id < SIDEWALK_ID:
+        return "parked car"
+    return "sidewalk" if other_id < VERGE_ID else "verge" if other_id < BUILDING_ID else "building"
+
+
+def place(route: DenseRoute, xy: tuple[float, float], after_m: float
+          ) -> tuple[float, int, RoadOption | None]:
+    """(distance to the route in m, index of its nearest point, last turn within ``after_m``).
+
+    The dense route has about 1 m spacing, so an index is an arc length in metres.
+    """
+    d = np.hypot(route.points[:, 0] - xy[0], route.points[:, 1] - xy[1])
+    i = int(d.argmin())
+    back = route.commands[max(0, i - int(after_m)):i + 1]
+    turns = [RoadOption(int(c)) for c in back if int(c) in TURNS]
+    return float(d[i]), i, turns[-1] if turns else None
+
+
+def contacts(run_dir: Path, after_m: float) -> list[tuple[str, int, str, float, int, str]]:
+    """(route id, repetition, what, distance m, arc length m, turn name or '-') per contact."""
+    from harness.world.towns import get_town
+    from metrics.io import read_run
+    from routes import load_suite
+
+    results, meta = read_run(run_dir)
+    specs = {r.route_id: r for r in load_suite(meta.suite).routes}
+    plans: dict[str, DenseRoute] = {}
+    rows = []
+    for r in sorted(results, key=lambda r: (int(r.route_id) if r.route_id.isdigit() else 0,
+                                            r.route_id, r.repetition)):
+        for e in r.events:
+            if e.kind is not EventKind.COLLISION_LAYOUT:
+                continue
+            if r.route_id not in plans:
+                spec = specs[r.route_id]
+                plans[r.route_id] = get_town(spec.town).plan_route(spec.keypoints)
+            dist, i, turn = place(plans[r.route_id], e.location[:2], after_m)
+            rows.append((r.route_id, r.repetition, what(e.other_id), dist, i,
+                         turn.name.lower() if turn else "-"))
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print each run's layout contacts and how many follow a turn."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("run_dirs", type=Path, nargs="+", help="ib-eval run directories")
+    p.add_argument("--after-m", type=float, default=40.0,
+                   help="how far back along the route a turn counts (m, default 40)")
+    args = p.parse_args(argv)
+    missing = [d for d in args.run_dirs if not (d / "results.json").is_file()]
+    if missing:
+        print(f"layout_contacts: no results.json in {missing[0]}; pass ib-eval run "
+              "directories, such as results/matrix/town05-short-like/interactionnet",
+              file=sys.stderr)
+        return 2
+    total, after_turn = 0, Counter()
+    for run in args.run_dirs:
+        rows = contacts(run, args.after_m)
+        print(f"{run}: {len(rows)} layout contacts")
+        for rid, rep, kind, dist, s, turn in rows:
+            print(f"  route {rid:>3} rep {rep}  {kind:<10} {dist:5.1f} m from the route at "
+                  f"{s:4d} m  turn within {args.after_m:g} m before: {turn}")
+        total += len(rows)
+        after_turn.update(turn for *_, turn in rows if turn != "-")
+    n_turn = sum(after_turn.values())
+    kinds = ", ".join(f"{k} {v}" for k, v in sorted(after_turn.items())) or "none"
+    print(f"all runs: {total} layout contacts, {n_turn} within {args.after_m:g} m after a turn "
+          f"({kinds})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
