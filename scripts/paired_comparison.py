@@ -1,7 +1,7 @@
 """Paired comparison of agents on the same records (route x repetition, same seeds).
 
     .venv/bin/python scripts/paired_comparison.py results/matrix/town05-short-like \
-        --base interactionnet [--metric ds]
+        --base interactionnet [--metric ds] [--largest 3]
 
 Every ``ib-eval`` run directory under the given suite directory (one per agent, as
 ``scripts/results_matrix.py`` makes them) is read with ``metrics.io.read_run``; records are
@@ -10,6 +10,10 @@ seed. For each other agent the script prints the number of pairs, the mean diffe
 ``other - base`` of the metric with its standard error (sample std of the differences over
 sqrt(n)), and how many pairs the other agent wins, ties and loses. A mean difference within
 about two standard errors of 0 does not rank the two agents.
+
+``--largest K`` adds, under each agent's row, the median difference and the K pairs with the
+largest gains of that agent over the base, with the mean over the other pairs: whether a mean
+is carried by a few records.
 """
 
 from __future__ import annotations
@@ -40,6 +44,24 @@ def paired(base: dict[tuple[str, int], float], other: dict[tuple[str, int], floa
     return n, mean, se, wins, n - wins - losses, losses
 
 
+def largest(base: dict[tuple[str, int], float], other: dict[tuple[str, int], float], k: int
+            ) -> tuple[float, list[tuple[tuple[str, int], float]], float]:
+    """(median other - base, the ``k`` largest differences with their keys, mean of the rest).
+
+    The rest's mean is NaN when no pair is left; ties in the differences keep key order.
+    """
+    d = sorted(((other[key] - base[key], key) for key in sorted(set(base) & set(other))),
+               key=lambda x: x[0], reverse=True)
+    n = len(d)
+    if n == 0:
+        return math.nan, [], math.nan
+    vals = sorted(x for x, _ in d)
+    median = vals[n // 2] if n % 2 else 0.5 * (vals[n // 2 - 1] + vals[n // 2])
+    top = [(key, x) for x, key in d[:k]]
+    rest = [x for x, _ in d[k:]]
+    return median, top, sum(rest) / len(rest) if rest else math.nan
+
+
 def scores(run_dir: Path, metric: str) -> dict[tuple[str, int], float]:
     """(route id, repetition) -> the metric of each record of a run directory."""
     from metrics.io import read_run
@@ -56,6 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("suite_dir", type=Path, help="a directory of run directories, one per agent")
     p.add_argument("--base", required=True, help="the agent (run directory name) to compare to")
     p.add_argument("--metric", choices=sorted(METRICS), default="ds")
+    p.add_argument("--largest", type=int, default=0, metavar="K",
+                   help="also print the median and each agent's K largest gains over the base")
     args = p.parse_args(argv)
     runs = {d.name: d for d in sorted(args.suite_dir.iterdir())
             if (d / "results.json").is_file()} if args.suite_dir.is_dir() else {}
@@ -70,11 +94,18 @@ def main(argv: list[str] | None = None) -> int:
     for name, run in runs.items():
         if name == args.base:
             continue
-        n, mean, se, w, t, lo = paired(base, scores(run, args.metric))
+        other = scores(run, args.metric)
+        n, mean, se, w, t, lo = paired(base, other)
         if n == 0:  # a run just started, or one on other routes: nothing to compare yet
             print(f"{name:<20} {n:>6}  no record in common with {args.base}")
             continue
         print(f"{name:<20} {n:>6}  {mean:>+10.2f}  {se:>8.2f}   {w}/{t}/{lo}")
+        if args.largest > 0:
+            median, top, rest = largest(base, other, args.largest)
+            gains = ", ".join(f"route {rid} rep {rep} {x:+.2f}" for (rid, rep), x in top)
+            print(f"    median {median:+.2f}; largest {len(top)}: {gains} (sum "
+                  f"{sum(x for _, x in top):+.2f}); mean of the other {n - len(top)}: "
+                  f"{rest:+.2f}")
     return 0
 
 

@@ -53,3 +53,23 @@ def test_cli_says_so_when_a_run_shares_no_record(tmp_path, capsys):
     row = capsys.readouterr().out.splitlines()[-1]
     assert row.split()[:2] == ["b", "0"] and "no record in common with a" in row
     assert "nan" not in row
+
+
+def test_largest_by_hand():
+    base = {("0", 0): 10.0, ("0", 1): 20.0, ("1", 0): 30.0, ("1", 1): 5.0}
+    other = {("0", 0): 14.0, ("0", 1): 20.0, ("1", 0): 28.0, ("1", 1): 15.0}  # +4, 0, -2, +10
+    median, top, rest = pc.largest(base, other, 1)
+    assert median == pytest.approx(2.0)  # (0 + 4) / 2
+    assert top == [(("1", 1), 10.0)]
+    assert rest == pytest.approx((4 + 0 - 2) / 3)
+    assert pc.largest(base, other, 9)[2] != pc.largest(base, other, 9)[2]  # nothing left: NaN
+    assert pc.largest(base, {}, 2)[1] == []
+
+
+def test_cli_largest_row(tmp_path, capsys):
+    _run(tmp_path / "a", "a", {("0", 0): 50.0, ("0", 1): 40.0, ("1", 0): 10.0})
+    _run(tmp_path / "b", "b", {("0", 0): 100.0, ("0", 1): 30.0, ("1", 0): 10.0})
+    assert pc.main([str(tmp_path), "--base", "a", "--metric", "rc", "--largest", "1"]) == 0
+    last = capsys.readouterr().out.splitlines()[-1]
+    assert "median +0.00" in last and "route 0 rep 0 +50.00" in last
+    assert "mean of the other 2: -5.00" in last
