@@ -1,12 +1,18 @@
 """Why InteractionNet brakes: drive one route and tally the controller's decisions.
 
-    .venv/bin/python scripts/interactionnet_probe.py --suite smoke --route 0 --game-s 40
+    .venv/bin/python scripts/interactionnet_probe.py --suite smoke --route 0 --game-s 40 \
+        [--repetition K] [--from-s T]
 
 Runs ``InteractionNetAgent`` (the shipped checkpoint, or ``--checkpoint``) in the loop
 ``ib-eval`` uses, for ``--game-s`` simulated seconds, and samples the controller once per
 game second: the ego speed, the plan's desired speed, the stop reason (none, plan, stop
 head, collision, pedestrian) and, for a stop, which detection caused it. ``--set
 FIELD=NUMBER ...`` replaces fields of the controller's ``ControllerConfig`` for the run.
+Each sample also has the ego's signed distance from the route's plan (``off``, m, left of
+the direction of travel positive) and that of the planned waypoint farthest from it
+(``plan_off``): whether the model plans off the route, or the controller leaves a good plan.
+``--repetition`` drives repetition K (seed ``route.seed + K``, as ``ib-eval`` does);
+``--from-s`` leaves out the samples before that game time.
 Prints the tally and one line per sample; the route ends as ``Simulation crashed`` at the
 cut (the safety stop), which is not a fault.
 """
@@ -23,6 +29,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
 
 from agents.interactionnet.agent import InteractionNetAgent  # noqa: E402
 from agents.interactionnet.controller import (  # noqa: E402
@@ -50,8 +58,11 @@ class ProbeAgent(InteractionNetAgent):
         d, plan = self.last_debug, self._kept["plan"]
         if d is not None and (self.ticks - 1) % 20 == 0:  # 20 Hz ticks: once per game second
             speed = float(input_data["speed"][1]["speed"])
+            pose, _ = self._pose(input_data)
             row = {"t": round(timestamp, 2), "speed": round(speed, 2),
-                   "desired": round(d.desired_speed, 2), "stop": d.stop_reason.value}
+                   "desired": round(d.desired_speed, 2), "stop": d.stop_reason.value,
+                   "pose": [float(v) for v in pose],
+                   "plan_w": np.asarray(self.plan, dtype=float).tolist()}
             if d.collision_with >= 0:
                 row["vehicle_xy_yaw"] = [round(float(v), 1) for v in
                                          plan.others_pose[d.collision_with][:3]]
@@ -66,6 +77,22 @@ class ProbeAgent(InteractionNetAgent):
         super().destroy()
 
 
+def signed_offset(points: np.ndarray, yaw: np.ndarray, xy) -> float:
+    """Distance (m) of ``xy`` from the nearest of the route's ``points`` ((M, 2) m, heading
+    ``yaw`` (M,) rad CCW), positive to the left of the direction of travel."""
+    d = np.asarray(xy, dtype=float)[:2] - points
+    i = int(np.argmin(np.hypot(d[:, 0], d[:, 1])))
+    return float(-np.sin(yaw[i]) * d[i, 0] + np.cos(yaw[i]) * d[i, 1])
+
+
+def add_offsets(samples: list[dict], points: np.ndarray, yaw: np.ndarray) -> None:
+    """Replace each sample's world pose and plan by ``off`` and ``plan_off`` (in place)."""
+    for s in samples:
+        s["off"] = round(signed_offset(points, yaw, s.pop("pose")), 2)
+        offs = [signed_offset(points, yaw, q) for q in s.pop("plan_w")]
+        s["plan_off"] = round(max(offs, key=abs), 2) if offs else None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Drive, tally, print."""
     from harness.runner.episode import EpisodeConfig, EpisodeTask, run_episode
@@ -74,7 +101,9 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--suite", default="smoke")
     p.add_argument("--route", type=int, default=0, help="route index in the suite")
+    p.add_argument("--repetition", type=int, default=0, help="repetition (seed offset)")
     p.add_argument("--game-s", type=float, default=40.0)
+    p.add_argument("--from-s", type=float, default=0.0, help="print samples from this time")
     p.add_argument("--checkpoint", help="default: the shipped checkpoint")
     p.add_argument("--set", nargs="+", default=[], metavar="FIELD=NUMBER",
                    help="ControllerConfig fields to replace for the run, e.g. margin_moving=0.25")
@@ -87,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--set {e}")
     os.environ[_OVERRIDES] = json.dumps(overrides)
     route = load_suite(args.suite).routes[args.route]
-    res = run_episode(EpisodeTask(0, 0, route), EpisodeConfig(
+    res = run_episode(EpisodeTask(args.route, args.repetition, route), EpisodeConfig(
         agent=f"{Path(__file__).resolve()}:ProbeAgent", agent_config=args.checkpoint,
         max_game_s=args.game_s))
     if not log.is_file():
@@ -96,11 +125,16 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     samples = json.loads(log.read_text())
     log.unlink()
+    from harness.world.towns import get_town
+
+    plan = get_town(route.town).plan_route(route.keypoints)
+    add_offsets(samples, plan.points, plan.yaw)
     print(f"{args.suite} route {route.route_id}: {res.route_completion:.1f} % RC after "
           f"{res.duration_game_s:.0f} game s; stop reasons over {len(samples)} samples: "
           f"{dict(collections.Counter(s['stop'] for s in samples))}")
     for s in samples:
-        print(json.dumps(s))
+        if s["t"] >= args.from_s:
+            print(json.dumps(s))
     return 0
 
 
