@@ -38,6 +38,7 @@ from agents.interactionnet.controller import (  # noqa: E402
     ControllerConfig,
     config_overrides,
 )
+from agents.route_geometry import RouteGeometry  # noqa: E402
 
 _LOG = "IB_PROBE_LOG"
 _OVERRIDES = "IB_PROBE_CONTROLLER"
@@ -77,20 +78,15 @@ class ProbeAgent(InteractionNetAgent):
         super().destroy()
 
 
-def signed_offset(points: np.ndarray, yaw: np.ndarray, xy) -> float:
-    """Distance (m) of ``xy`` from the nearest of the route's ``points`` ((M, 2) m, heading
-    ``yaw`` (M,) rad CCW), positive to the left of the direction of travel."""
-    d = np.asarray(xy, dtype=float)[:2] - points
-    i = int(np.argmin(np.hypot(d[:, 0], d[:, 1])))
-    return float(-np.sin(yaw[i]) * d[i, 0] + np.cos(yaw[i]) * d[i, 1])
-
-
-def add_offsets(samples: list[dict], points: np.ndarray, yaw: np.ndarray) -> None:
-    """Replace each sample's world pose and plan by ``off`` and ``plan_off`` (in place)."""
+def add_offsets(samples: list[dict], route: RouteGeometry) -> None:
+    """Replace each sample's world pose and plan by ``off`` and ``plan_off`` (in place): the
+    signed lateral offsets from ``route`` (left of travel > 0, m)."""
+    last = len(route.s) - 1
     for s in samples:
-        s["off"] = round(signed_offset(points, yaw, s.pop("pose")), 2)
-        offs = [signed_offset(points, yaw, q) for q in s.pop("plan_w")]
-        s["plan_off"] = round(max(offs, key=abs), 2) if offs else None
+        s["off"] = round(float(route.project(np.asarray(s.pop("pose"))[:2], 0, last)[1][0]), 2)
+        plan = np.asarray(s.pop("plan_w"), float).reshape(-1, 2)  # (T, 2) world, m
+        offs = route.project(plan, 0, last)[1] if len(plan) else np.zeros(0)
+        s["plan_off"] = round(float(offs[np.abs(offs).argmax()]), 2) if len(offs) else None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -128,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     from harness.world.towns import get_town
 
     plan = get_town(route.town).plan_route(route.keypoints)
-    add_offsets(samples, plan.points, plan.yaw)
+    add_offsets(samples, RouteGeometry.from_dense(plan))
     print(f"{args.suite} route {route.route_id}: {res.route_completion:.1f} % RC after "
           f"{res.duration_game_s:.0f} game s; stop reasons over {len(samples)} samples: "
           f"{dict(collections.Counter(s['stop'] for s in samples))}")

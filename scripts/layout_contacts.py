@@ -4,9 +4,9 @@
         [more run directories] [--after-m 40]
 
 For every ``collisions_layout`` event of every record (``metrics.io.read_run``), the script
-finds the nearest point of the route's dense plan (``TownMap.plan_route`` on the suite's
-keypoints, the plan the agent was given) and prints the distance to it, the arc length there,
-what was hit (sidewalk, verge or building, from the id bases of
+finds its foot point on the route's dense plan (``RouteGeometry.project`` of
+``TownMap.plan_route`` on the suite's keypoints, the plan the agent was given) and prints
+the distance to it, the arc length there, what was hit (sidewalk, verge or building, from the id bases of
 ``harness.world.collisions``; a parked car otherwise) and the last turn command of the plan
 within ``--after-m`` metres before that point. The summary line counts the contacts that
 follow a left or right turn: contacts far from the route just after a turn are an agent that
@@ -25,8 +25,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from agents.route_geometry import RouteGeometry  # noqa: E402
 from harness.world.collisions import BUILDING_ID, SIDEWALK_ID, VERGE_ID  # noqa: E402
-from harness.world.layout import DenseRoute, RoadOption  # noqa: E402
+from harness.world.layout import RoadOption  # noqa: E402
 from metrics.records import EventKind  # noqa: E402
 
 TURNS = (RoadOption.LEFT, RoadOption.RIGHT)
@@ -39,20 +40,17 @@ def what(other_id: int | None) -> str:
     return "sidewalk" if other_id < VERGE_ID else "verge" if other_id < BUILDING_ID else "building"
 
 
-def place(route: DenseRoute, xy: tuple[float, float], after_m: float
-          ) -> tuple[float, int, RoadOption | None]:
-    """(distance to the route in m, index of its nearest point, last turn within ``after_m``).
-
-    The dense route has about 1 m spacing, so an index is an arc length in metres.
-    """
-    d = np.hypot(route.points[:, 0] - xy[0], route.points[:, 1] - xy[1])
-    i = int(d.argmin())
-    back = route.commands[max(0, i - int(after_m)):i + 1]
+def place(route: RouteGeometry, xy: tuple[float, float], after_m: float
+          ) -> tuple[float, float, RoadOption | None]:
+    """(distance to the route in m, arc length of the foot point in m, last turn within
+    ``after_m`` metres of route before it)."""
+    s, _, dist = route.project(np.asarray(xy, float)[:2], 0, len(route.s) - 1)
+    back = route.commands[(route.s >= s[0] - after_m) & (route.s <= s[0])]
     turns = [RoadOption(int(c)) for c in back if int(c) in TURNS]
-    return float(d[i]), i, turns[-1] if turns else None
+    return float(dist[0]), float(s[0]), turns[-1] if turns else None
 
 
-def contacts(run_dir: Path, after_m: float) -> list[tuple[str, int, str, float, int, str]]:
+def contacts(run_dir: Path, after_m: float) -> list[tuple[str, int, str, float, float, str]]:
     """(route id, repetition, what, distance m, arc length m, turn name or '-') per contact."""
     from harness.world.towns import get_town
     from metrics.io import read_run
@@ -60,7 +58,7 @@ def contacts(run_dir: Path, after_m: float) -> list[tuple[str, int, str, float, 
 
     results, meta = read_run(run_dir)
     specs = {r.route_id: r for r in load_suite(meta.suite).routes}
-    plans: dict[str, DenseRoute] = {}
+    plans: dict[str, RouteGeometry] = {}
     rows = []
     for r in sorted(results, key=lambda r: (int(r.route_id) if r.route_id.isdigit() else 0,
                                             r.route_id, r.repetition)):
@@ -69,7 +67,8 @@ def contacts(run_dir: Path, after_m: float) -> list[tuple[str, int, str, float, 
                 continue
             if r.route_id not in plans:
                 spec = specs[r.route_id]
-                plans[r.route_id] = get_town(spec.town).plan_route(spec.keypoints)
+                plans[r.route_id] = RouteGeometry.from_dense(
+                    get_town(spec.town).plan_route(spec.keypoints))
             dist, i, turn = place(plans[r.route_id], e.location[:2], after_m)
             rows.append((r.route_id, r.repetition, what(e.other_id), dist, i,
                          turn.name.lower() if turn else "-"))
@@ -95,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{run}: {len(rows)} layout contacts")
         for rid, rep, kind, dist, s, turn in rows:
             print(f"  route {rid:>3} rep {rep}  {kind:<10} {dist:5.1f} m from the route at "
-                  f"{s:4d} m  turn within {args.after_m:g} m before: {turn}")
+                  f"{s:4.0f} m  turn within {args.after_m:g} m before: {turn}")
         total += len(rows)
         after_turn.update(turn for *_, turn in rows if turn != "-")
     n_turn = sum(after_turn.values())

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from agents.route_geometry import RouteGeometry
 from harness.world.collisions import BUILDING_ID, SIDEWALK_ID, VERGE_ID
 from harness.world.layout import DenseRoute, RoadOption
 from metrics.io import write_run
@@ -26,12 +27,13 @@ def test_what_reads_the_id_bases():
     assert lc.what(BUILDING_ID + 99) == "building"
 
 
-def _l_route() -> DenseRoute:
+def _l_route() -> RouteGeometry:
     """East along y = 0 for 50 m (lane follow; a left turn on metres 20-29), 1 m spacing."""
     x = np.arange(50.0)
     cmds = np.full(50, int(RoadOption.LANEFOLLOW))
     cmds[20:30] = int(RoadOption.LEFT)
-    return DenseRoute(np.stack([x, np.zeros(50)], 1), np.zeros(50), cmds, ("a",) * 50, 49.0)
+    return RouteGeometry.from_dense(
+        DenseRoute(np.stack([x, np.zeros(50)], 1), np.zeros(50), cmds, ("a",) * 50, 49.0))
 
 
 def test_place_gives_distance_arc_length_and_the_last_turn_behind():
