@@ -5,12 +5,13 @@
 
 For every ``collisions_layout`` event of every record (``metrics.io.read_run``), the script
 finds its foot point on the route's dense plan (``RouteGeometry.project`` of
-``TownMap.plan_route`` on the suite's keypoints, the plan the agent was given) and prints
-the distance to it, the arc length there, what was hit (sidewalk, verge or building, from the id bases of
-``harness.world.collisions``; a parked car otherwise) and the last turn command of the plan
-within ``--after-m`` metres before that point. The summary line counts the contacts that
+``TownMap.plan_route`` on the suite's keypoints, the plan the agent was given) and prints the
+distance to it, the arc length there, what was hit (sidewalk, verge or building, from the id
+bases of ``harness.world.collisions``; a parked car otherwise) and the last turn command of the
+plan within ``--after-m`` metres before that point. The summary line counts the contacts that
 follow a left or right turn: contacts far from the route just after a turn are an agent that
-ran wide off it, not a lane that touches the curb (that would be near the route, on a straight).
+ran wide off it, not a lane that touches the curb (that would be near the route, on a
+straight).
 """
 
 from __future__ import annotations
