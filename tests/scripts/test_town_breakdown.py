@@ -1,0 +1,55 @@
+"""scripts/town_breakdown.py: per-town means and failures of hand-made records."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+from metrics.io import write_run
+from metrics.records import RouteResult, RouteStatus
+from metrics.scoring import score_result
+
+_PATH = Path(__file__).resolve().parents[2] / "scripts" / "town_breakdown.py"
+_spec = importlib.util.spec_from_file_location("town_breakdown", _PATH)
+tb = importlib.util.module_from_spec(_spec)
+sys.modules["town_breakdown"] = tb  # its dataclass looks its module up
+_spec.loader.exec_module(tb)
+
+
+def _record(rid: str, status: RouteStatus, rc: float, town: str, stopped_s: float | None
+            ) -> RouteResult:
+    extras = {} if stopped_s is None else {"summary": {"time_stopped_s": stopped_s}}
+    return RouteResult(rid, 0, status, (), rc, 100.0, 40.0, 0.0, town, "Clear", "Noon", extras)
+
+
+RECORDS = [
+    _record("0", RouteStatus.COMPLETED, 100.0, "town02", 10.0),   # stood 1/4 of 40 s
+    _record("1", RouteStatus.AGENT_BLOCKED, 30.0, "town02", 30.0),  # 3/4
+    _record("2", RouteStatus.AGENT_TIMED_OUT, 60.0, "town01", None),  # no extras
+]
+
+
+def test_breakdown_by_hand():
+    rows = tb.breakdown([score_result(r, "lb1") for r in RECORDS])
+    assert [r.town for r in rows] == ["town01", "town02"]
+    t1, t2 = rows
+    assert (t2.records, t2.ds, t2.rc, t2.is_) == (2, pytest.approx(65.0), pytest.approx(65.0), 1.0)
+    assert t2.failures == {RouteStatus.AGENT_BLOCKED.value: 1}
+    assert t2.stopped == pytest.approx(0.5)  # (1/4 + 3/4) / 2
+    assert t1.failures == {RouteStatus.AGENT_TIMED_OUT.value: 1}
+    assert t1.stopped != t1.stopped  # no record has stopped time: NaN
+    assert "1 timed out" in tb.format_row(t1) and "n/a" in tb.format_row(t1)
+
+
+def test_cli_prints_a_row_per_town(tmp_path, capsys):
+    write_run(tmp_path / "run", RECORDS, agent="a", suite="s", profile="lb1", repetitions=1,
+              total_routes=4)
+    assert tb.main([str(tmp_path / "run")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "3 of 4 records" in out[0]
+    assert out[-1].split()[:7] == ["town02", "2", "65.00", "65.00", "1.00", "50.0%", "1"]
+    assert tb.main([str(tmp_path / "nope")]) == 2
+    assert "pass an ib-eval run directory" in capsys.readouterr().err
