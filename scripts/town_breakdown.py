@@ -8,6 +8,11 @@ over those records (the leaderboard's own mean, restricted to one town), how man
 did not complete and with which status, and the mean share of game time the ego stood still
 (``time_stopped_s / duration_game_s``, from the records' extras). A town whose failures are
 all blocks and timeouts at IS 1.0 is lost to waiting, not to infractions.
+
+The DS and RC means per town are those of the ``town`` block of the run's ``tables.csv``
+(``metrics.io.tables.group_block``, TransFuser's result_parser layout); that file has no IS,
+no status within a town and no time stood still, which is what this script adds, in one
+readable line per town.
 """
 
 from __future__ import annotations

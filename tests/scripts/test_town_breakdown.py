@@ -53,3 +53,17 @@ def test_cli_prints_a_row_per_town(tmp_path, capsys):
     assert out[-1].split()[:7] == ["town02", "2", "65.00", "65.00", "1.00", "50.0%", "1"]
     assert tb.main([str(tmp_path / "nope")]) == 2
     assert "pass an ib-eval run directory" in capsys.readouterr().err
+
+
+def test_ds_and_rc_match_the_town_block_of_tables_csv():
+    from metrics.io.tables import group_block
+
+    scored = [score_result(r, "lb1") for r in RECORDS]
+    block = group_block(scored, "town", ())  # header, one row per town, empty row
+    head, rows = block[0], block[1:-1]
+    ds_col, rc_col = head.index("score mean"), head.index("completion mean")
+    ours = {r.town: r for r in tb.breakdown(scored)}
+    assert [row[0] for row in rows] == sorted(ours)
+    for row in rows:
+        assert ours[row[0]].ds == pytest.approx(row[ds_col])
+        assert ours[row[0]].rc == pytest.approx(row[rc_col])
