@@ -29,7 +29,6 @@ sys.path.insert(0, str(ROOT))
 
 from metrics.records import RouteStatus  # noqa: E402
 
-COMPLETED = {RouteStatus.COMPLETED.value, RouteStatus.PERFECT.value}
 SHORT_STATUS = {RouteStatus.AGENT_BLOCKED.value: "blocked",
                 RouteStatus.AGENT_TIMED_OUT.value: "timed out",
                 RouteStatus.ROUTE_DEVIATION.value: "deviated"}
@@ -72,7 +71,7 @@ def breakdown(scored: list) -> list[TownRow]:
             town=town, records=n,
             ds=sum(s.ds for s in rs) / n, rc=sum(s.rc for s in rs) / n,
             is_=sum(s.is_ for s in rs) / n,
-            failures=dict(Counter(s.status for s in rs if s.status not in COMPLETED)),
+            failures=dict(Counter(s.status for s in rs if RouteStatus(s.status).failed)),
             stopped=sum(shares) / len(shares) if shares else math.nan))
     return rows
 
