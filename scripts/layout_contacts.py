@@ -11,7 +11,10 @@ bases of ``harness.world.collisions``; a parked car otherwise) and the last turn
 plan within ``--after-m`` metres before that point. The summary line counts the contacts that
 follow a left or right turn: contacts far from the route just after a turn are an agent that
 ran wide off it, not a lane that touches the curb (that would be near the route, on a
-straight).
+straight). It also prints where the ego's centre was (the event's location, as CARLA's
+collision test records it) against its nearest lane: on a lane and how far off its centre (the
+car's body reached over the lane's edge: an edge clip), or off every lane (it ran off). The
+summary line counts both.
 """
 
 from __future__ import annotations
@@ -51,8 +54,17 @@ def place(route: RouteGeometry, xy: tuple[float, float], after_m: float
     return float(dist[0]), float(s[0]), turns[-1] if turns else None
 
 
-def contacts(run_dir: Path, after_m: float) -> list[tuple[str, int, str, float, float, str]]:
-    """(route id, repetition, what, distance m, arc length m, turn name or '-') per contact."""
+def lane_offset(town, xy: tuple[float, float]) -> float | None:
+    """The ego centre's offset from the centre of its nearest lane (m, unsigned), or None
+    when it is on no lane's surface (``TownMap.lane_at``)."""
+    q = town.lane_at(xy)
+    return abs(q.lateral) if q is not None and q.on_lane else None
+
+
+def contacts(run_dir: Path, after_m: float
+             ) -> list[tuple[str, int, str, float, float, str, float | None]]:
+    """(route id, repetition, what, distance m, arc length m, turn name or '-', lane offset m
+    or None) per contact."""
     from harness.world.towns import get_town
     from metrics.io import read_run
     from routes import load_suite
@@ -71,8 +83,9 @@ def contacts(run_dir: Path, after_m: float) -> list[tuple[str, int, str, float, 
                 plans[r.route_id] = RouteGeometry.from_dense(
                     get_town(spec.town).plan_route(spec.keypoints))
             dist, i, turn = place(plans[r.route_id], e.location[:2], after_m)
+            off = lane_offset(get_town(r.town), (e.location[0], e.location[1]))
             rows.append((r.route_id, r.repetition, what(e.other_id), dist, i,
-                         turn.name.lower() if turn else "-"))
+                         turn.name.lower() if turn else "-", off))
     return rows
 
 
@@ -89,19 +102,22 @@ def main(argv: list[str] | None = None) -> int:
               "directories, such as results/matrix/town05-short-like/interactionnet",
               file=sys.stderr)
         return 2
-    total, after_turn = 0, Counter()
+    total, after_turn, on_lane = 0, Counter(), 0
     for run in args.run_dirs:
         rows = contacts(run, args.after_m)
         print(f"{run}: {len(rows)} layout contacts")
-        for rid, rep, kind, dist, s, turn in rows:
+        for rid, rep, kind, dist, s, turn, off in rows:
+            where = "off every lane" if off is None else f"on a lane, {off:.2f} m off its centre"
             print(f"  route {rid:>3} rep {rep}  {kind:<10} {dist:5.1f} m from the route at "
-                  f"{s:4.0f} m  turn within {args.after_m:g} m before: {turn}")
+                  f"{s:4.0f} m  turn within {args.after_m:g} m before: {turn:<5}  "
+                  f"ego centre {where}")
         total += len(rows)
-        after_turn.update(turn for *_, turn in rows if turn != "-")
+        after_turn.update(turn for *_, turn, _ in rows if turn != "-")
+        on_lane += sum(off is not None for *_, off in rows)
     n_turn = sum(after_turn.values())
     kinds = ", ".join(f"{k} {v}" for k, v in sorted(after_turn.items())) or "none"
     print(f"all runs: {total} layout contacts, {n_turn} within {args.after_m:g} m after a turn "
-          f"({kinds})")
+          f"({kinds}); ego centre on a lane {on_lane}, off every lane {total - on_lane}")
     return 0
 
 

@@ -10,7 +10,7 @@ import pytest
 
 from agents.route_geometry import RouteGeometry
 from harness.world.collisions import BUILDING_ID, SIDEWALK_ID, VERGE_ID
-from harness.world.layout import DenseRoute, RoadOption
+from harness.world.layout import DenseRoute, LaneQuery, RoadOption
 from metrics.io import write_run
 from metrics.records import ActorKind, Event, EventKind, RouteResult, RouteStatus
 
@@ -45,6 +45,22 @@ def test_place_gives_distance_arc_length_and_the_last_turn_behind():
     assert lc.place(route, (45.0, -3.0), after_m=40)[2] is RoadOption.LEFT
 
 
+class _OneLaneTown:
+    """A straight lane along y = 0, 3.5 m wide, x in [0, 100] m."""
+
+    def lane_at(self, xy):
+        x, y = xy
+        return LaneQuery(("a", "b", 0), x, y, 0.0, 3.5, abs(y) <= 1.75 and 0 <= x <= 100)
+
+
+def test_lane_offset_is_the_unsigned_lateral_on_a_lane_and_none_off_it():
+    town = _OneLaneTown()
+    assert lc.lane_offset(town, (10.0, -0.66)) == pytest.approx(0.66)
+    assert lc.lane_offset(town, (10.0, 1.75)) == pytest.approx(1.75)  # on the edge: on it
+    assert lc.lane_offset(town, (10.0, 1.8)) is None
+    assert lc.lane_offset(town, (101.0, 0.0)) is None  # past the lane's end
+
+
 def test_cli_on_a_run_of_the_smoke_suite(tmp_path, capsys):
     from harness.world.towns import get_town
     from routes import load_suite
@@ -66,6 +82,11 @@ def test_cli_on_a_run_of_the_smoke_suite(tmp_path, capsys):
     row = out[1].split()
     assert row[:5] == ["route", spec.route_id, "rep", "0", "verge"]
     assert float(row[5]) == pytest.approx(5.0, abs=0.1)
+    q = get_town(spec.town).lane_at((x + off[0], y + off[1]))
+    on = q is not None and q.on_lane
+    assert out[1].endswith(f"on a lane, {abs(q.lateral):.2f} m off its centre" if on
+                           else "off every lane")
     assert out[-1].startswith("all runs: 1 layout contacts")
+    assert out[-1].endswith(f"ego centre on a lane {int(on)}, off every lane {int(not on)}")
     assert lc.main([str(tmp_path / "nothing")]) == 2
     assert "no results.json" in capsys.readouterr().err

@@ -303,6 +303,28 @@ def test_a_car_on_the_roundabout_lanes_touches_no_curb():
     assert _layout_contacts_along_lane_centres("town03") == []
 
 
+@pytest.mark.parametrize("name, lane_index", [("town06", ("Hloop:b2", "Hloop:b3", 0)),
+                                              ("town04", ("Hloop:b1", "Hloop:b2", 0))])
+def test_the_loop_verge_starts_at_the_edge_of_its_outer_lane(name, lane_index):
+    # The highway loops: the verge begins where lane 0 (3.75 m) ends, so the 2.1 m car has
+    # 0.825 m to spare each side; a car 0.65 m off the centre reaches it at ~4 deg of yaw
+    # (InteractionNet's contacts on routes 23 and 30 of longest6-like, docs/results.md).
+    m = get_town(name)
+    lane, car = m.lane(lane_index), EgoParams()
+    s = 0.5 * lane.length
+    layout = LayoutIndex(m.layers, m.on_lane)
+    assert lane.width_at(s) == pytest.approx(3.75)
+
+    def touches(lateral, dyaw=0.0):
+        x, y = lane.position(s, lateral)
+        box = Box(float(x), float(y), float(lane.heading_at(s)) + dyaw, car.length, car.width)
+        return bool(layout.contacts(box))
+
+    assert not touches(0.80) and touches(0.85)
+    assert not touches(-0.85)  # the other side is the next lane
+    assert not touches(0.65, 0.06) and touches(0.65, 0.07) and touches(0.65, -0.07)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", TOWN_NAMES)
 def test_a_car_on_any_lane_centre_touches_no_layout(name):
