@@ -1,0 +1,143 @@
+"""How far each record got against the first turn of its route.
+
+    .venv/bin/python scripts/first_turn.py results/matrix/longest6-like/interactionnet \
+        [more run directories]
+
+For every record of a run (``metrics.io.read_run``), the metres it completed are RC/100 x the
+route's length (the result_parser's km driven, ``RouteResult.km_driven``). The route's first
+turn is the first run of LEFT or RIGHT commands on the dense plan the agent was given
+(``TownMap.plan_route`` on the suite's keypoints; straight crossings and lane follows are not
+turns). Each record then ended before the turn, inside it or past it, or its route has no
+turn. Per town, the script prints the mean completed metres, the mean arc length where the
+first turn starts (over the routes that have one), and those four counts; the last line of a
+run also splits the records that ended before the turn by how far short of it they stopped.
+A run whose records all end before their first turn has its route completion set by where the
+turns are, not by the length of the route.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from harness.world.layout import RoadOption  # noqa: E402
+
+TURNS = (int(RoadOption.LEFT), int(RoadOption.RIGHT))
+SHORT_BINS_M = (20.0, 200.0)  # "ended before the turn" split: within 20 m, 20-200 m, more
+
+
+def first_turn(commands: np.ndarray, s: np.ndarray) -> tuple[float, float] | None:
+    """(start, end) arc length in m of the first run of turn commands, or None without one.
+
+    ``commands`` (M,) RoadOption values of the dense plan's points, ``s`` (M,) their arc
+    lengths, m. The end is the arc length of the run's last point."""
+    turn = np.isin(commands, TURNS)
+    if not turn.any():
+        return None
+    i = int(np.argmax(turn))
+    j = i + int(np.argmax(~turn[i:])) - 1 if (~turn[i:]).any() else len(turn) - 1
+    return float(s[i]), float(s[j])
+
+
+@dataclass(frozen=True)
+class Row:
+    """One record against its route's first turn (metres along the route)."""
+
+    route_id: str
+    repetition: int
+    town: str
+    done_m: float
+    turn: tuple[float, float] | None
+
+    @property
+    def where(self) -> str:
+        """'before', 'inside' or 'past' the first turn, or 'no turn' on a route without one."""
+        if self.turn is None:
+            return "no turn"
+        if self.done_m >= self.turn[1]:
+            return "past"
+        return "before" if self.done_m < self.turn[0] else "inside"
+
+
+def rows(run_dir: Path) -> list[Row]:
+    """A ``Row`` per record of the run directory, in route and repetition order."""
+    from agents.route_geometry import RouteGeometry
+    from harness.world.towns import get_town
+    from metrics.io import read_run
+    from routes import load_suite
+
+    results, meta = read_run(run_dir)
+    specs = {r.route_id: r for r in load_suite(meta.suite).routes}
+    turns: dict[str, tuple[float, float] | None] = {}
+    out = []
+    for r in sorted(results, key=lambda r: (int(r.route_id) if r.route_id.isdigit() else 0,
+                                            r.route_id, r.repetition)):
+        if r.route_id not in turns:
+            spec = specs[r.route_id]
+            plan = get_town(spec.town).plan_route(spec.keypoints)
+            turns[r.route_id] = first_turn(plan.commands, RouteGeometry.from_dense(plan).s)
+        out.append(Row(r.route_id, r.repetition, r.town, 1000.0 * r.km_driven,
+                       turns[r.route_id]))
+    return out
+
+
+def counts(table: list[Row]) -> dict[str, int]:
+    """How many rows ended before, inside and past the first turn, and how many had none."""
+    return {w: sum(r.where == w for r in table) for w in ("before", "inside", "past", "no turn")}
+
+
+def report(name: str, table: list[Row]) -> list[str]:
+    """The lines printed for one run."""
+    lines = [f"{name}: {len(table)} records"]
+    by_town: dict[str, list[Row]] = defaultdict(list)
+    for row in table:
+        by_town[row.town].append(row)
+    for town in sorted(by_town):
+        t = by_town[town]
+        starts = [r.turn[0] for r in t if r.turn is not None]
+        start = f"{np.mean(starts):6.0f} m" if starts else "  none"
+        n = counts(t)
+        done = np.mean([r.done_m for r in t])
+        lines.append(f"  {town:<8} {len(t):3d} records  completed {done:6.0f} m  first turn at "
+                     f"{start}  ended before it {n['before']:3d}, inside it {n['inside']:3d}, "
+                     f"past it {n['past']:3d}, no turn {n['no turn']:3d}")
+    short = [r.turn[0] - r.done_m for r in table if r.where == "before"]
+    a, b = SHORT_BINS_M
+    n = counts(table)
+    split = (f"short of it by under {a:g} m {sum(x < a for x in short)}, {a:g}-{b:g} m "
+             f"{sum(a <= x < b for x in short)}, {b:g} m or more {sum(x >= b for x in short)}")
+    lines.append(f"  all      ended before the first turn {n['before']} ({split}), inside it "
+                 f"{n['inside']}, past it {n['past']}, on a route with no turn {n['no turn']}")
+    for label, part in (("with a turn", [r for r in table if r.turn is not None]),
+                        ("with no turn", [r for r in table if r.turn is None])):
+        if part:
+            lines.append(f"  all      on routes {label}: {len(part)} records, completed "
+                         f"{np.mean([r.done_m for r in part]):.0f} m on average")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print each run's records against their routes' first turns."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("run_dirs", type=Path, nargs="+", help="ib-eval run directories")
+    args = p.parse_args(argv)
+    missing = [d for d in args.run_dirs if not (d / "results.json").is_file()]
+    if missing:
+        print(f"first_turn: no results.json in {missing[0]}; pass ib-eval run directories, "
+              "such as results/matrix/longest6-like/interactionnet", file=sys.stderr)
+        return 2
+    for run in args.run_dirs:
+        print("\n".join(report(str(run), rows(run))))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
