@@ -10,7 +10,8 @@ turn is the first run of LEFT or RIGHT commands on the dense plan the agent was 
 turns). Each record then ended before the turn, inside it or past it, or its route has no
 turn. Per town, the script prints the mean completed metres, the mean arc length where the
 first turn starts (over the routes that have one), and those four counts; the last line of a
-run also splits the records that ended before the turn by how far short of it they stopped.
+run also splits the records that ended before the turn by how far short of it they stopped,
+and says how far past the turn's end the others got.
 A run whose records all end before their first turn has its route completion set by where the
 turns are, not by the length of the route.
 """
@@ -114,8 +115,11 @@ def report(name: str, table: list[Row]) -> list[str]:
     n = counts(table)
     split = (f"short of it by under {a:g} m {sum(x < a for x in short)}, {a:g}-{b:g} m "
              f"{sum(a <= x < b for x in short)}, {b:g} m or more {sum(x >= b for x in short)}")
+    beyond = [r.done_m - r.turn[1] for r in table if r.where == "past"]
+    past = f" (by {min(beyond):.1f}-{max(beyond):.1f} m past its end)" if beyond else ""
     lines.append(f"  all      ended before the first turn {n['before']} ({split}), inside it "
-                 f"{n['inside']}, past it {n['past']}, on a route with no turn {n['no turn']}")
+                 f"{n['inside']}, past it {n['past']}{past}, on a route with no turn "
+                 f"{n['no turn']}")
     for label, part in (("with a turn", [r for r in table if r.turn is not None]),
                         ("with no turn", [r for r in table if r.turn is None])):
         if part:

@@ -49,8 +49,8 @@ def test_report_counts_and_splits_the_short_ones():
     assert lines[2].endswith("first turn at    300 m  ended before it   0, inside it   0, "
                              "past it   1, no turn   1")
     assert lines[3] == ("  all      ended before the first turn 3 (short of it by under 20 m 1, "
-                        "20-200 m 1, 200 m or more 1), inside it 0, past it 1, on a route with "
-                        "no turn 1")
+                        "20-200 m 1, 200 m or more 1), inside it 0, past it 1 (by 10.0-10.0 m past "
+                        "its end), on a route with no turn 1")
     assert lines[4].endswith("with a turn: 4 records, completed 205 m on average")
     assert lines[5].endswith("with no turn: 1 records, completed 800 m on average")
 
