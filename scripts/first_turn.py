@@ -13,7 +13,9 @@ first turn starts (over the routes that have one), and those four counts; the la
 run also splits the records that ended before the turn by how far short of it they stopped,
 and says how far past the turn's end the others got.
 A run whose records all end before their first turn has its route completion set by where the
-turns are, not by the length of the route.
+turns are, not by the length of the route. A last line splits the records that did not
+complete by how far ahead of where they ended the route next enters a junction (a lane of
+``TownMap.junction_of_lane``, any movement through it): stops at junctions are near one.
 """
 
 from __future__ import annotations
@@ -30,9 +32,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from harness.world.layout import RoadOption  # noqa: E402
+from metrics.records import RouteStatus  # noqa: E402
 
 TURNS = (int(RoadOption.LEFT), int(RoadOption.RIGHT))
 SHORT_BINS_M = (20.0, 200.0)  # "ended before the turn" split: within 20 m, 20-200 m, more
+JUNCTION_BINS_M = (20.0, 80.0)  # "next junction ahead" split: within 20 m, 20-80 m, more
 
 
 def first_turn(commands: np.ndarray, s: np.ndarray) -> tuple[float, float] | None:
@@ -48,6 +52,16 @@ def first_turn(commands: np.ndarray, s: np.ndarray) -> tuple[float, float] | Non
     return float(s[i]), float(s[j])
 
 
+def junction_spans(in_junction: np.ndarray, s: np.ndarray
+                   ) -> tuple[tuple[float, float], ...]:
+    """(entry, exit) arc lengths in m of each stretch of the plan inside a junction:
+    ``in_junction`` (M,) bool per dense point, ``s`` (M,) their arc lengths. The exit is the
+    stretch's last point."""
+    edge = np.diff(np.r_[0, in_junction.astype(int), 0])
+    starts, stops = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1) - 1
+    return tuple((float(s[i]), float(s[j])) for i, j in zip(starts, stops))
+
+
 @dataclass(frozen=True)
 class Row:
     """One record against its route's first turn (metres along the route)."""
@@ -57,6 +71,17 @@ class Row:
     town: str
     done_m: float
     turn: tuple[float, float] | None
+    completed: bool = False
+    junctions: tuple[tuple[float, float], ...] = ()
+
+    @property
+    def to_junction(self) -> float | None:
+        """Metres from where the record ended to the next junction entry ahead (0 inside a
+        junction), or None with no junction ahead."""
+        if any(a <= self.done_m <= b for a, b in self.junctions):
+            return 0.0
+        ahead = [a - self.done_m for a, _ in self.junctions if a >= self.done_m]
+        return min(ahead) if ahead else None
 
     @property
     def where(self) -> str:
@@ -78,15 +103,20 @@ def rows(run_dir: Path) -> list[Row]:
     results, meta = read_run(run_dir)
     specs = {r.route_id: r for r in load_suite(meta.suite).routes}
     turns: dict[str, tuple[float, float] | None] = {}
+    entries: dict[str, tuple[tuple[float, float], ...]] = {}
     out = []
     for r in sorted(results, key=lambda r: (int(r.route_id) if r.route_id.isdigit() else 0,
                                             r.route_id, r.repetition)):
         if r.route_id not in turns:
             spec = specs[r.route_id]
-            plan = get_town(spec.town).plan_route(spec.keypoints)
-            turns[r.route_id] = first_turn(plan.commands, RouteGeometry.from_dense(plan).s)
+            town = get_town(spec.town)
+            plan = town.plan_route(spec.keypoints)
+            s = RouteGeometry.from_dense(plan).s
+            turns[r.route_id] = first_turn(plan.commands, s)
+            inside = np.array([town.junction_of_lane(li) is not None for li in plan.lane_indices])
+            entries[r.route_id] = junction_spans(inside, s)
         out.append(Row(r.route_id, r.repetition, r.town, 1000.0 * r.km_driven,
-                       turns[r.route_id]))
+                       turns[r.route_id], r.status is RouteStatus.COMPLETED, entries[r.route_id]))
     return out
 
 
@@ -125,6 +155,14 @@ def report(name: str, table: list[Row]) -> list[str]:
         if part:
             lines.append(f"  all      on routes {label}: {len(part)} records, completed "
                          f"{np.mean([r.done_m for r in part]):.0f} m on average")
+    failed = [r.to_junction for r in table if not r.completed]
+    a, b = JUNCTION_BINS_M
+    near = [x for x in failed if x is not None]
+    split = (f"inside one {sum(x == 0 for x in near)}, under {a:g} m before one "
+             f"{sum(0 < x < a for x in near)}, {a:g}-{b:g} m "
+             f"{sum(a <= x < b for x in near)}, {b:g} m or more {sum(x >= b for x in near)}")
+    lines.append(f"  all      {len(failed)} did not complete; from where they ended to the next "
+                 f"junction: {split}, none {len(failed) - len(near)}")
     return lines
 
 

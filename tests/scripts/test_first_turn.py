@@ -30,6 +30,22 @@ def test_first_turn_is_the_first_run_of_left_or_right():
     assert ft.first_turn(np.array([F, S, F, F, F, F, F, F, F, F]), s) is None  # straight only
 
 
+def test_junction_spans_are_the_stretches_inside_one():
+    s = np.arange(8.0) * 5.0
+    inside = np.array([1, 1, 0, 0, 1, 1, 1, 0], bool)
+    assert ft.junction_spans(inside, s) == ((0.0, 5.0), (20.0, 30.0))
+    assert ft.junction_spans(np.zeros(8, bool), s) == ()
+    assert ft.junction_spans(np.ones(3, bool), s[:3]) == ((0.0, 10.0),)
+
+
+def test_distance_to_the_next_junction():
+    row = lambda done: ft.Row("1", 0, "t", done, None, False, ((20.0, 30.0), (90.0, 95.0)))  # noqa: E731
+    assert row(5.0).to_junction == 15.0
+    assert row(20.0).to_junction == 0.0 and row(30.0).to_junction == 0.0  # inside it
+    assert row(31.0).to_junction == 59.0
+    assert row(96.0).to_junction is None
+
+
 def test_where_a_record_ended():
     row = lambda done, turn=(100.0, 120.0): ft.Row("1", 0, "t", done, turn)  # noqa: E731
     assert row(99.9).where == "before"
@@ -53,6 +69,16 @@ def test_report_counts_and_splits_the_short_ones():
                         "its end), on a route with no turn 1")
     assert lines[4].endswith("with a turn: 4 records, completed 205 m on average")
     assert lines[5].endswith("with no turn: 1 records, completed 800 m on average")
+    assert lines[6].endswith("5 did not complete; from where they ended to the next junction: "
+                             "inside one 0, under 20 m before one 0, 20-80 m 0, 80 m or more 0, "
+                             "none 5")
+    spans = ((0.0, 10.0), (60.0, 70.0), (400.0, 410.0))
+    done = (5.0, 45.0, 20.0, 100.0, 500.0, 800.0)  # inside, 15, 40, 300 m before; none ahead
+    rows = [ft.Row("1", k, "town01", d, None, False, spans) for k, d in enumerate(done)]
+    rows.append(ft.Row("1", 9, "town01", 1000.0, None, True, spans))  # completed: not counted
+    assert ft.report("run", rows)[-1].endswith(
+        "6 did not complete; from where they ended to the next junction: inside one 1, under "
+        "20 m before one 1, 20-80 m 1, 80 m or more 1, none 2")
 
 
 def test_cli_on_a_run_of_the_smoke_suite(tmp_path, capsys):
