@@ -16,13 +16,17 @@ A run whose records all end before their first turn has its route completion set
 turns are, not by the length of the route. A last line splits the records that did not
 complete by how far ahead of where they ended the route next enters a junction (a lane of
 ``TownMap.junction_of_lane``, any movement through it): stops at junctions are near one.
+Another splits them by the route scenarios (``routes.spec.ScenarioSpec``) whose trigger lies
+within ``SCENARIO_WINDOW_M`` before where they ended: a stop with none there is a stop in
+ordinary traffic, not at one of the suite's scenarios (the window is the ``lane_obstacle``
+default reach, 40 m ahead of the trigger plus 100 m to give up; the other kinds act sooner).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections import defaultdict
+from collections import Counter, defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,6 +41,7 @@ from metrics.records import RouteStatus  # noqa: E402
 TURNS = (int(RoadOption.LEFT), int(RoadOption.RIGHT))
 SHORT_BINS_M = (20.0, 200.0)  # "ended before the turn" split: within 20 m, 20-200 m, more
 JUNCTION_BINS_M = (20.0, 80.0)  # "next junction ahead" split: within 20 m, 20-80 m, more
+SCENARIO_WINDOW_M = 140.0  # a scenario triggered this far before the end counts as "near"
 
 
 def first_turn(commands: np.ndarray, s: np.ndarray) -> tuple[float, float] | None:
@@ -73,6 +78,14 @@ class Row:
     turn: tuple[float, float] | None
     completed: bool = False
     junctions: tuple[tuple[float, float], ...] = ()
+    scenarios: tuple[tuple[str, float], ...] = ()  # (kind, trigger arc length m)
+
+    @property
+    def near_scenarios(self) -> tuple[str, ...]:
+        """Kinds (sorted, unique) of the scenarios triggered within ``SCENARIO_WINDOW_M``
+        before where the record ended."""
+        return tuple(sorted({k for k, t in self.scenarios
+                             if t <= self.done_m <= t + SCENARIO_WINDOW_M}))
 
     @property
     def to_junction(self) -> float | None:
@@ -116,7 +129,8 @@ def rows(run_dir: Path) -> list[Row]:
             inside = np.array([town.junction_of_lane(li) is not None for li in plan.lane_indices])
             entries[r.route_id] = junction_spans(inside, s)
         out.append(Row(r.route_id, r.repetition, r.town, 1000.0 * r.km_driven,
-                       turns[r.route_id], r.status is RouteStatus.COMPLETED, entries[r.route_id]))
+                       turns[r.route_id], r.status is RouteStatus.COMPLETED, entries[r.route_id],
+                       tuple((sc.kind, sc.trigger_s) for sc in specs[r.route_id].scenarios)))
     return out
 
 
@@ -163,6 +177,12 @@ def report(name: str, table: list[Row]) -> list[str]:
              f"{sum(a <= x < b for x in near)}, {b:g} m or more {sum(x >= b for x in near)}")
     lines.append(f"  all      {len(failed)} did not complete; from where they ended to the next "
                  f"junction: {split}, none {len(failed) - len(near)}")
+    kinds = Counter(k for r in table if not r.completed for k in r.near_scenarios)
+    quiet = sum(not r.near_scenarios for r in table if not r.completed)
+    named = ", ".join(f"{k} {n}" for k, n in sorted(kinds.items()))
+    lines.append(f"  all      of those, with no scenario triggered within {SCENARIO_WINDOW_M:g} m "
+                 f"before the end {quiet}; by the kinds triggered there (a record may count "
+                 f"twice): {named or 'none'}")
     return lines
 
 

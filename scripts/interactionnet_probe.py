@@ -1,7 +1,7 @@
 """Why InteractionNet brakes: drive one route and tally the controller's decisions.
 
     .venv/bin/python scripts/interactionnet_probe.py --suite smoke --route 0 --game-s 40 \
-        [--repetition K] [--from-s T]
+        [--repetition K] [--from-s T] [--truth]
 
 Runs ``InteractionNetAgent`` (the shipped checkpoint, or ``--checkpoint``) in the loop
 ``ib-eval`` uses, for ``--game-s`` simulated seconds, and samples the controller once per
@@ -12,7 +12,13 @@ Each sample also has the ego's signed distance from the route's plan (``off``, m
 the direction of travel positive) and that of the planned waypoint farthest from it
 (``plan_off``): whether the model plans off the route, or the controller leaves a good plan.
 ``--repetition`` drives repetition K (seed ``route.seed + K``, as ``ib-eval`` does);
-``--from-s`` leaves out the samples before that game time.
+``--from-s`` leaves out the samples before that game time. With ``--truth`` the probe also
+reads the ground truth (the agent is moved to the PRIVILEGED track, so ``input_data`` gains
+``"privileged"``; the model reads only its declared sensors and drives exactly as without it)
+and each sample lists the ``--truth-max`` true actors nearest to the ego within
+``--truth-radius`` m (defaults ``TRUTH_MAX``, ``TRUTH_RADIUS_M``), nearest first, in
+the ego frame of the detections (``vehicle_xy_yaw``: x ahead, y to the right, yaw clockwise):
+``[x, y, yaw, speed m/s, class]``.
 Prints the tally and one line per sample; the route ends as ``Simulation crashed`` at the
 cut (the safety stop), which is not a fault.
 """
@@ -32,6 +38,7 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
+from agents.api import Track  # noqa: E402
 from agents.interactionnet.agent import InteractionNetAgent  # noqa: E402
 from agents.interactionnet.controller import (  # noqa: E402
     CollisionAwareController,
@@ -42,6 +49,32 @@ from agents.route_geometry import RouteGeometry  # noqa: E402
 
 _LOG = "IB_PROBE_LOG"
 _OVERRIDES = "IB_PROBE_CONTROLLER"
+_TRUTH = "IB_PROBE_TRUTH"
+TRUTH_RADIUS_M = 30.0
+TRUTH_MAX = 4  # actors listed per sample
+
+
+def truth_in_ego_frame(objects, ego_xy_yaw: tuple[float, float, float],
+                       radius: float = TRUTH_RADIUS_M, k: int = TRUTH_MAX) -> list[list]:
+    """The ``k`` nearest actors of ``objects`` (a ``harness.sensors.privileged.ObjectList``)
+    within ``radius`` m of the ego, as ``[x ahead, y right, yaw, speed, class name]`` in the
+    agent's ego frame (m; rad clockwise from the ego's heading; m/s), nearest first."""
+    from harness.world.state import ActorClass
+
+    ex, ey, eyaw = ego_xy_yaw
+    dx, dy = np.asarray(objects.x) - ex, np.asarray(objects.y) - ey
+    c, s = np.cos(eyaw), np.sin(eyaw)
+    fwd, right = c * dx + s * dy, s * dx - c * dy  # agents.interactionnet.agent._to_ego
+    dist = np.hypot(dx, dy)
+    out = []
+    for i in np.argsort(dist, kind="stable")[:k]:
+        if dist[i] > radius:
+            break
+        rel = (eyaw - float(objects.yaw[i]) + np.pi) % (2 * np.pi) - np.pi  # clockwise
+        name = ActorClass(int(objects.cls[i])).name.lower()
+        out.append([round(float(fwd[i]), 1), round(float(right[i]), 1), round(rel, 1),
+                    round(float(objects.speed[i]), 1), name])
+    return out
 
 
 class ProbeAgent(InteractionNetAgent):
@@ -53,6 +86,9 @@ class ProbeAgent(InteractionNetAgent):
         if os.environ.get(_OVERRIDES):
             self.controller = CollisionAwareController(
                 replace(ControllerConfig(), **json.loads(os.environ[_OVERRIDES])))
+        self._truth = json.loads(os.environ[_TRUTH]) if os.environ.get(_TRUTH) else None
+        if self._truth:
+            self.track = Track.PRIVILEGED  # adds input_data["privileged"]; no BEV
 
     def run_step(self, input_data, timestamp):
         control = super().run_step(input_data, timestamp)
@@ -67,6 +103,10 @@ class ProbeAgent(InteractionNetAgent):
             if d.collision_with >= 0:
                 row["vehicle_xy_yaw"] = [round(float(v), 1) for v in
                                          plan.others_pose[d.collision_with][:3]]
+            if "privileged" in input_data:
+                view = input_data["privileged"][1]
+                row["truth"] = truth_in_ego_frame(
+                    view.objects, (view.ego.x, view.ego.y, view.ego.yaw), **self._truth)
             if d.pedestrian_step >= 0 and len(plan.pedestrians):
                 row["pedestrians_xy"] = [[round(float(v), 1) for v in p[:2]]
                                          for p in plan.pedestrians]
@@ -101,6 +141,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--game-s", type=float, default=40.0)
     p.add_argument("--from-s", type=float, default=0.0, help="print samples from this time")
     p.add_argument("--checkpoint", help="default: the shipped checkpoint")
+    p.add_argument("--truth", action="store_true",
+                   help="also list the true actors near the ego in each sample")
+    p.add_argument("--truth-radius", type=float, default=TRUTH_RADIUS_M,
+                   help="m around the ego (with --truth)")
+    p.add_argument("--truth-max", type=int, default=TRUTH_MAX,
+                   help="actors per sample (with --truth)")
     p.add_argument("--set", nargs="+", default=[], metavar="FIELD=NUMBER",
                    help="ControllerConfig fields to replace for the run, e.g. margin_moving=0.25")
     args = p.parse_args(argv)
@@ -111,6 +157,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as e:
         p.error(f"--set {e}")
     os.environ[_OVERRIDES] = json.dumps(overrides)
+    os.environ[_TRUTH] = json.dumps({"radius": args.truth_radius, "k": args.truth_max}
+                                    ) if args.truth else ""
     route = load_suite(args.suite).routes[args.route]
     res = run_episode(EpisodeTask(args.route, args.repetition, route), EpisodeConfig(
         agent=f"{Path(__file__).resolve()}:ProbeAgent", agent_config=args.checkpoint,

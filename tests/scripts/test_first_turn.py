@@ -46,6 +46,16 @@ def test_distance_to_the_next_junction():
     assert row(96.0).to_junction is None
 
 
+def test_scenarios_triggered_shortly_before_the_end():
+    sc = (("lane_obstacle", 100.0), ("leading_brake", 150.0), ("lane_obstacle", 500.0))
+    row = lambda done: ft.Row("1", 0, "t", done, None, False, (), sc)  # noqa: E731
+    assert row(99.0).near_scenarios == ()  # not triggered yet
+    assert row(100.0).near_scenarios == ("lane_obstacle",)
+    assert row(240.0).near_scenarios == ("lane_obstacle", "leading_brake")
+    assert row(241.0).near_scenarios == ("leading_brake",)  # 141 m past the first
+    assert row(400.0).near_scenarios == ()
+
+
 def test_where_a_record_ended():
     row = lambda done, turn=(100.0, 120.0): ft.Row("1", 0, "t", done, turn)  # noqa: E731
     assert row(99.9).where == "before"
@@ -69,6 +79,8 @@ def test_report_counts_and_splits_the_short_ones():
                         "its end), on a route with no turn 1")
     assert lines[4].endswith("with a turn: 4 records, completed 205 m on average")
     assert lines[5].endswith("with no turn: 1 records, completed 800 m on average")
+    assert lines[-1].endswith("before the end 5; by the kinds triggered there (a record may "
+                              "count twice): none")
     assert lines[6].endswith("5 did not complete; from where they ended to the next junction: "
                              "inside one 0, under 20 m before one 0, 20-80 m 0, 80 m or more 0, "
                              "none 5")
@@ -76,9 +88,15 @@ def test_report_counts_and_splits_the_short_ones():
     done = (5.0, 45.0, 20.0, 100.0, 500.0, 800.0)  # inside, 15, 40, 300 m before; none ahead
     rows = [ft.Row("1", k, "town01", d, None, False, spans) for k, d in enumerate(done)]
     rows.append(ft.Row("1", 9, "town01", 1000.0, None, True, spans))  # completed: not counted
-    assert ft.report("run", rows)[-1].endswith(
+    assert ft.report("run", rows)[-2].endswith(
         "6 did not complete; from where they ended to the next junction: inside one 1, under "
         "20 m before one 1, 20-80 m 1, 80 m or more 1, none 2")
+    sc = (("lane_obstacle", 10.0), ("leading_brake", 30.0))
+    rows = [ft.Row("1", k, "t", d, None, False, (), sc) for k, d in enumerate((5.0, 20.0, 40.0))]
+    rows.append(ft.Row("1", 3, "t", 35.0, None, True, (), sc))  # completed: not counted
+    assert ft.report("run", rows)[-1] == (
+        "  all      of those, with no scenario triggered within 140 m before the end 1; by the "
+        "kinds triggered there (a record may count twice): lane_obstacle 2, leading_brake 1")
 
 
 def test_cli_on_a_run_of_the_smoke_suite(tmp_path, capsys):

@@ -43,3 +43,20 @@ def test_add_offsets_keeps_the_plan_point_farthest_off():
     probe.add_offsets(samples, route)
     assert samples[0] == {"t": 1.0, "off": 1.0, "plan_off": -3.0}
     assert samples[1]["off"] == 0.0 and samples[1]["plan_off"] is None
+
+
+def test_truth_is_in_the_agents_ego_frame_nearest_first():
+    from harness.world.state import ActorClass
+
+    # Ego at (10, 0) heading north; the agent's frame is x ahead, y right, yaw clockwise.
+    objs = SimpleNamespace(x=np.array([13.0, 10.0, 10.0, 50.0]), y=np.array([0.0, 5.0, -2.0, 0.0]),
+                           yaw=np.array([0.0, math.pi / 2, -math.pi / 2, 0.0]),
+                           speed=np.array([1.0, 0.0, 2.5, 3.0]),
+                           cls=np.array([ActorClass.VEHICLE, ActorClass.PARKED,
+                                         ActorClass.PEDESTRIAN, ActorClass.VEHICLE]))
+    rows = probe.truth_in_ego_frame(objs, (10.0, 0.0, math.pi / 2))
+    assert rows == [[-2.0, 0.0, -3.1, 2.5, "pedestrian"],  # 2 m behind, facing the other way
+                    [0.0, 3.0, 1.6, 1.0, "vehicle"],  # 3 m to the right, facing east: turned
+                    [5.0, 0.0, 0.0, 0.0, "parked"]]  # right (clockwise); 40 m away: cut
+    assert probe.truth_in_ego_frame(objs, (10.0, 0.0, math.pi / 2), k=1) == rows[:1]
+    assert probe.truth_in_ego_frame(objs, (10.0, 0.0, math.pi / 2), radius=1.0) == []
