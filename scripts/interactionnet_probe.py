@@ -18,7 +18,11 @@ reads the ground truth (the agent is moved to the PRIVILEGED track, so ``input_d
 and each sample lists the ``--truth-max`` true actors nearest to the ego within
 ``--truth-radius`` m (defaults ``TRUTH_MAX``, ``TRUTH_RADIUS_M``), nearest first, in
 the ego frame of the detections (``vehicle_xy_yaw``: x ahead, y to the right, yaw clockwise):
-``[x, y, yaw, speed m/s, class]``.
+``[x, y, yaw, speed m/s, class]``. A collision stop's sample then also has ``cause_truth``, the
+true actor nearest to the detection that caused it (any distance from the ego), with its
+distance from that detection appended, and a second line sums them up
+(:func:`summarise_causes`): how many causes a true actor explains within ``MATCH_M``, of
+which classes, and how fast and how far ahead those actors really were.
 Prints the tally and one line per sample; the route ends as ``Simulation crashed`` at the
 cut (the safety stop), which is not a fault.
 """
@@ -52,6 +56,8 @@ _OVERRIDES = "IB_PROBE_CONTROLLER"
 _TRUTH = "IB_PROBE_TRUTH"
 TRUTH_RADIUS_M = 30.0
 TRUTH_MAX = 4  # actors listed per sample
+MATCH_M = 1.5  # a detection this close to a true actor is that actor
+STILL_MPS = 0.5  # a matched actor slower than this stands
 
 
 def truth_in_ego_frame(objects, ego_xy_yaw: tuple[float, float, float],
@@ -75,6 +81,35 @@ def truth_in_ego_frame(objects, ego_xy_yaw: tuple[float, float, float],
         out.append([round(float(fwd[i]), 1), round(float(right[i]), 1), round(rel, 1),
                     round(float(objects.speed[i]), 1), name])
     return out
+
+
+def nearest_truth(objects, ego_xy_yaw: tuple[float, float, float], xy) -> list | None:
+    """The true actor nearest to ego-frame point ``xy`` (x ahead, y right, m) as
+    ``truth_in_ego_frame`` lists it, with its distance from ``xy`` (m) appended; None
+    without actors."""
+    rows = truth_in_ego_frame(objects, ego_xy_yaw, radius=float("inf"), k=len(objects.x))
+    if not rows:
+        return None
+    best = min(rows, key=lambda r: float(np.hypot(r[0] - xy[0], r[1] - xy[1])))
+    return best + [round(float(np.hypot(best[0] - xy[0], best[1] - xy[1])), 1)]
+
+
+def summarise_causes(samples: list[dict]) -> str | None:
+    """One line on the collision stops' causes against the truth (None without any)."""
+    stops = [s for s in samples if "cause_truth" in s]
+    if not stops:
+        return None
+    hits = [s["cause_truth"] for s in stops if s["cause_truth"] is not None
+            and s["cause_truth"][5] <= MATCH_M]
+    if not hits:
+        return f"collision stops {len(stops)}: no cause within {MATCH_M:g} m of a true actor"
+    kinds = dict(collections.Counter(h[4] for h in hits))
+    speed = np.array([h[3] for h in hits])
+    ahead = np.array([h[0] for h in hits])
+    return (f"collision stops {len(stops)}: the cause is within {MATCH_M:g} m of a true actor in "
+            f"{len(hits)} {kinds}; their true speed: median {np.median(speed):.1f} m/s, under "
+            f"{STILL_MPS:g} m/s in {int((speed < STILL_MPS).sum())}; median {np.median(ahead):.1f}"
+            f" m ahead (range {ahead.min():.1f}-{ahead.max():.1f})")
 
 
 class ProbeAgent(InteractionNetAgent):
@@ -105,8 +140,11 @@ class ProbeAgent(InteractionNetAgent):
                                          plan.others_pose[d.collision_with][:3]]
             if "privileged" in input_data:
                 view = input_data["privileged"][1]
-                row["truth"] = truth_in_ego_frame(
-                    view.objects, (view.ego.x, view.ego.y, view.ego.yaw), **self._truth)
+                ego = (view.ego.x, view.ego.y, view.ego.yaw)
+                row["truth"] = truth_in_ego_frame(view.objects, ego, **self._truth)
+                if "vehicle_xy_yaw" in row:
+                    row["cause_truth"] = nearest_truth(view.objects, ego,
+                                                       row["vehicle_xy_yaw"][:2])
             if d.pedestrian_step >= 0 and len(plan.pedestrians):
                 row["pedestrians_xy"] = [[round(float(v), 1) for v in p[:2]]
                                          for p in plan.pedestrians]
@@ -176,6 +214,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{args.suite} route {route.route_id}: {res.route_completion:.1f} % RC after "
           f"{res.duration_game_s:.0f} game s; stop reasons over {len(samples)} samples: "
           f"{dict(collections.Counter(s['stop'] for s in samples))}")
+    causes = summarise_causes(samples)
+    if causes:
+        print(causes)
     for s in samples:
         if s["t"] >= args.from_s:
             print(json.dumps(s))

@@ -60,3 +60,29 @@ def test_truth_is_in_the_agents_ego_frame_nearest_first():
                     [5.0, 0.0, 0.0, 0.0, "parked"]]  # right (clockwise); 40 m away: cut
     assert probe.truth_in_ego_frame(objs, (10.0, 0.0, math.pi / 2), k=1) == rows[:1]
     assert probe.truth_in_ego_frame(objs, (10.0, 0.0, math.pi / 2), radius=1.0) == []
+
+
+def test_nearest_truth_and_the_summary_of_causes():
+    from harness.world.state import ActorClass
+
+    # Ego at the origin heading +x: ego frame x ahead, y right (= -world y).
+    objs = SimpleNamespace(x=np.array([40.0, 10.0]), y=np.array([-0.4, 3.0]),
+                           yaw=np.zeros(2), speed=np.array([0.0, 6.0]),
+                           cls=np.array([ActorClass.VEHICLE, ActorClass.VEHICLE]))
+    ego = (0.0, 0.0, 0.0)
+    assert probe.nearest_truth(objs, ego, (39.5, 0.4)) == [40.0, 0.4, 0.0, 0.0, "vehicle", 0.5]
+    assert probe.nearest_truth(objs, ego, (10.0, -2.0)) == [10.0, -3.0, 0.0, 6.0, "vehicle", 1.0]
+    empty = SimpleNamespace(x=np.zeros(0), y=np.zeros(0), yaw=np.zeros(0), speed=np.zeros(0),
+                            cls=np.zeros(0, int))
+    assert probe.nearest_truth(empty, ego, (1.0, 0.0)) is None
+
+    samples = [{"t": 0.0}, {"t": 1.0, "cause_truth": [40.0, 0.4, 0.0, 0.0, "vehicle", 0.5]},
+               {"t": 2.0, "cause_truth": [30.0, 0.0, 0.0, 2.0, "parked", 1.5]},
+               {"t": 3.0, "cause_truth": [12.0, 0.0, 0.0, 0.2, "vehicle", 4.0]},  # too far off
+               {"t": 4.0, "cause_truth": None}]
+    assert probe.summarise_causes(samples) == (
+        "collision stops 4: the cause is within 1.5 m of a true actor in 2 "
+        "{'vehicle': 1, 'parked': 1}; their true speed: median 1.0 m/s, under 0.5 m/s in 1; "
+        "median 35.0 m ahead (range 30.0-40.0)")
+    assert probe.summarise_causes(samples[:1]) is None
+    assert probe.summarise_causes(samples[3:]).endswith("no cause within 1.5 m of a true actor")
