@@ -69,7 +69,8 @@ def junction_spans(in_junction: np.ndarray, s: np.ndarray
 
 @dataclass(frozen=True)
 class Row:
-    """One record against its route's first turn (metres along the route)."""
+    """One record against its route (arc lengths along the route's dense plan, m): where it
+    ended, the first turn, the junction stretches and the scenario triggers."""
 
     route_id: str
     repetition: int
