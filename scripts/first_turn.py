@@ -49,12 +49,16 @@ def first_turn(commands: np.ndarray, s: np.ndarray) -> tuple[float, float] | Non
 
     ``commands`` (M,) RoadOption values of the dense plan's points, ``s`` (M,) their arc
     lengths, m. The end is the arc length of the run's last point."""
-    turn = np.isin(commands, TURNS)
-    if not turn.any():
-        return None
-    i = int(np.argmax(turn))
-    j = i + int(np.argmax(~turn[i:])) - 1 if (~turn[i:]).any() else len(turn) - 1
-    return float(s[i]), float(s[j])
+    runs = spans(np.isin(commands, TURNS), s)
+    return runs[0] if runs else None
+
+
+def spans(mask: np.ndarray, s: np.ndarray) -> tuple[tuple[float, float], ...]:
+    """(first, last) arc lengths in m of each run of True in ``mask`` (M,) bool per dense
+    point, ``s`` (M,) their arc lengths."""
+    edge = np.diff(np.r_[0, mask.astype(int), 0])
+    starts, stops = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1) - 1
+    return tuple((float(s[i]), float(s[j])) for i, j in zip(starts, stops))
 
 
 def junction_spans(in_junction: np.ndarray, s: np.ndarray
@@ -62,9 +66,7 @@ def junction_spans(in_junction: np.ndarray, s: np.ndarray
     """(entry, exit) arc lengths in m of each stretch of the plan inside a junction:
     ``in_junction`` (M,) bool per dense point, ``s`` (M,) their arc lengths. The exit is the
     stretch's last point."""
-    edge = np.diff(np.r_[0, in_junction.astype(int), 0])
-    starts, stops = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1) - 1
-    return tuple((float(s[i]), float(s[j])) for i, j in zip(starts, stops))
+    return spans(in_junction, s)
 
 
 @dataclass(frozen=True)

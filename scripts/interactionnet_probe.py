@@ -43,7 +43,7 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from agents.api import Track  # noqa: E402
-from agents.interactionnet.agent import InteractionNetAgent  # noqa: E402
+from agents.interactionnet.agent import InteractionNetAgent, _to_ego  # noqa: E402
 from agents.interactionnet.controller import (  # noqa: E402
     CollisionAwareController,
     ControllerConfig,
@@ -67,11 +67,11 @@ def truth_in_ego_frame(objects, ego_xy_yaw: tuple[float, float, float],
     agent's ego frame (m; rad clockwise from the ego's heading; m/s), nearest first."""
     from harness.world.state import ActorClass
 
-    ex, ey, eyaw = ego_xy_yaw
-    dx, dy = np.asarray(objects.x) - ex, np.asarray(objects.y) - ey
-    c, s = np.cos(eyaw), np.sin(eyaw)
-    fwd, right = c * dx + s * dy, s * dx - c * dy  # agents.interactionnet.agent._to_ego
-    dist = np.hypot(dx, dy)
+    eyaw = ego_xy_yaw[2]
+    xy = np.stack([np.asarray(objects.x, float), np.asarray(objects.y, float)], axis=-1)
+    local = _to_ego(xy, np.asarray(ego_xy_yaw, float))  # (N, 2) x ahead, y right
+    fwd, right = local[:, 0], local[:, 1]
+    dist = np.hypot(fwd, right)
     out = []
     for i in np.argsort(dist, kind="stable")[:k]:
         if dist[i] > radius:
@@ -90,8 +90,9 @@ def nearest_truth(objects, ego_xy_yaw: tuple[float, float, float], xy) -> list |
     rows = truth_in_ego_frame(objects, ego_xy_yaw, radius=float("inf"), k=len(objects.x))
     if not rows:
         return None
-    best = min(rows, key=lambda r: float(np.hypot(r[0] - xy[0], r[1] - xy[1])))
-    return best + [round(float(np.hypot(best[0] - xy[0], best[1] - xy[1])), 1)]
+    off = [float(np.hypot(r[0] - xy[0], r[1] - xy[1])) for r in rows]
+    k = int(np.argmin(off))
+    return rows[k] + [round(off[k], 1)]
 
 
 def summarise_causes(samples: list[dict]) -> str | None:
