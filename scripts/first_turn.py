@@ -61,14 +61,6 @@ def spans(mask: np.ndarray, s: np.ndarray) -> tuple[tuple[float, float], ...]:
     return tuple((float(s[i]), float(s[j])) for i, j in zip(starts, stops))
 
 
-def junction_spans(in_junction: np.ndarray, s: np.ndarray
-                   ) -> tuple[tuple[float, float], ...]:
-    """(entry, exit) arc lengths in m of each stretch of the plan inside a junction:
-    ``in_junction`` (M,) bool per dense point, ``s`` (M,) their arc lengths. The exit is the
-    stretch's last point."""
-    return spans(in_junction, s)
-
-
 @dataclass(frozen=True)
 class Row:
     """One record against its route (arc lengths along the route's dense plan, m): where it
@@ -130,7 +122,7 @@ def rows(run_dir: Path) -> list[Row]:
             s = RouteGeometry.from_dense(plan).s
             turns[r.route_id] = first_turn(plan.commands, s)
             inside = np.array([town.junction_of_lane(li) is not None for li in plan.lane_indices])
-            entries[r.route_id] = junction_spans(inside, s)
+            entries[r.route_id] = spans(inside, s)  # junction (entry, exit)
         out.append(Row(r.route_id, r.repetition, r.town, 1000.0 * r.km_driven,
                        turns[r.route_id], r.status is RouteStatus.COMPLETED, entries[r.route_id],
                        tuple((sc.kind, sc.trigger_s) for sc in specs[r.route_id].scenarios)))

@@ -30,12 +30,12 @@ def test_first_turn_is_the_first_run_of_left_or_right():
     assert ft.first_turn(np.array([F, S, F, F, F, F, F, F, F, F]), s) is None  # straight only
 
 
-def test_junction_spans_are_the_stretches_inside_one():
+def test_spans_are_the_runs_of_true_such_as_junction_stretches():
     s = np.arange(8.0) * 5.0
     inside = np.array([1, 1, 0, 0, 1, 1, 1, 0], bool)
-    assert ft.junction_spans(inside, s) == ((0.0, 5.0), (20.0, 30.0))
-    assert ft.junction_spans(np.zeros(8, bool), s) == ()
-    assert ft.junction_spans(np.ones(3, bool), s[:3]) == ((0.0, 10.0),)
+    assert ft.spans(inside, s) == ((0.0, 5.0), (20.0, 30.0))
+    assert ft.spans(np.zeros(8, bool), s) == ()
+    assert ft.spans(np.ones(3, bool), s[:3]) == ((0.0, 10.0),)
 
 
 def test_distance_to_the_next_junction():
