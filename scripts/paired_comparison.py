@@ -11,6 +11,12 @@ seed. For each other agent the script prints the number of pairs, the mean diffe
 sqrt(n)), and how many pairs the other agent wins, ties and loses. A mean difference within
 about two standard errors of 0 does not rank the two agents.
 
+Each row also gives the base's and the agent's own value over the same pairs: the mean for
+DS, RC and IS, the sum for ``--metric offlane`` (metres driven outside the route's lanes,
+``ScoredRoute.offlane_m``) and for an infraction key such as ``--metric collisions_layout``
+(``ScoredRoute.counts``). For those, less is better, so a win is a pair in which the agent
+has less than the base.
+
 ``--largest K`` adds, under each agent's row, the median difference and the K pairs with the
 largest gains of that agent over the base, with the mean over the other pairs: whether a mean
 is carried by a few records.
@@ -26,12 +32,21 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-METRICS = {"ds": "ds", "rc": "rc", "is": "is_"}  # option -> ScoredRoute attribute
+from metrics.profiles import LB2_INFRACTION_KEYS  # noqa: E402
+
+SCORES = {"ds": "ds", "rc": "rc", "is": "is_"}  # option -> ScoredRoute attribute; more is better
+# then metres off the route's lanes and every infraction key of ScoredRoute.counts (LB2's
+# keys hold LB1's): summed over the pairs, and less is better
+METRICS = (*SCORES, "offlane", *LB2_INFRACTION_KEYS)
 
 
-def paired(base: dict[tuple[str, int], float], other: dict[tuple[str, int], float]
-           ) -> tuple[int, float, float, int, int, int]:
-    """(pairs, mean other - base, its standard error, wins, ties, losses) over shared keys."""
+def paired(base: dict[tuple[str, int], float], other: dict[tuple[str, int], float],
+           more_is_better: bool = True) -> tuple[int, float, float, int, int, int]:
+    """(pairs, mean other - base, its standard error, wins, ties, losses) over shared keys.
+
+    A win is a pair in which ``other`` is better: higher, or lower when ``more_is_better`` is
+    False.
+    """
     keys = sorted(set(base) & set(other))
     d = [other[k] - base[k] for k in keys]
     n = len(d)
@@ -39,9 +54,20 @@ def paired(base: dict[tuple[str, int], float], other: dict[tuple[str, int], floa
         return 0, math.nan, math.nan, 0, 0, 0
     mean = sum(d) / n
     se = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1) / n) if n > 1 else math.nan
-    wins = sum(x > 1e-9 for x in d)
-    losses = sum(x < -1e-9 for x in d)
+    higher = sum(x > 1e-9 for x in d)
+    lower = sum(x < -1e-9 for x in d)
+    wins, losses = (higher, lower) if more_is_better else (lower, higher)
     return n, mean, se, wins, n - wins - losses, losses
+
+
+def own_values(base: dict[tuple[str, int], float], other: dict[tuple[str, int], float],
+               total: bool) -> tuple[float, float]:
+    """(base's, other's) mean over the shared keys, or their sums when ``total``."""
+    keys = sorted(set(base) & set(other))
+    if not keys:
+        return math.nan, math.nan
+    b, o = sum(base[k] for k in keys), sum(other[k] for k in keys)
+    return (b, o) if total else (b / len(keys), o / len(keys))
 
 
 def largest(base: dict[tuple[str, int], float], other: dict[tuple[str, int], float], k: int
@@ -67,9 +93,15 @@ def scores(run_dir: Path, metric: str) -> dict[tuple[str, int], float]:
     from metrics.io import read_run
     from metrics.scoring import score_result
 
+    def value(scored) -> float:
+        if metric in SCORES:
+            return float(getattr(scored, SCORES[metric]))
+        if metric == "offlane":
+            return float(scored.offlane_m)
+        return float(dict(scored.counts).get(metric, 0))
+
     results, meta = read_run(run_dir)
-    return {(r.route_id, r.repetition): float(getattr(score_result(r, meta.profile),
-                                                      METRICS[metric])) for r in results}
+    return {(r.route_id, r.repetition): value(score_result(r, meta.profile)) for r in results}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -77,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("suite_dir", type=Path, help="a directory of run directories, one per agent")
     p.add_argument("--base", required=True, help="the agent (run directory name) to compare to")
-    p.add_argument("--metric", choices=sorted(METRICS), default="ds")
+    p.add_argument("--metric", choices=METRICS, default="ds")
     p.add_argument("--largest", type=int, default=0, metavar="K",
                    help="also print the median and each agent's K largest gains over the base")
     args = p.parse_args(argv)
@@ -88,18 +120,23 @@ def main(argv: list[str] | None = None) -> int:
               f"{args.suite_dir}; pass a suite directory of results/matrix", file=sys.stderr)
         return 2
     base = scores(runs[args.base], args.metric)
-    print(f"{args.suite_dir}: {args.metric.upper()} of each agent minus {args.base}'s, paired "
-          "on (route, repetition)")
-    print("agent                 pairs   mean diff   std err   wins/ties/losses")
+    total = args.metric not in SCORES
+    own = "sum" if total else "mean"
+    print(f"{args.suite_dir}: {args.metric} of each agent minus {args.base}'s, paired "
+          f"on (route, repetition){'; less is better' if total else ''}")
+    print(f"agent                 pairs   base {own}  agent {own}   mean diff   std err   "
+          "wins/ties/losses")
     for name, run in runs.items():
         if name == args.base:
             continue
         other = scores(run, args.metric)
-        n, mean, se, w, t, lo = paired(base, other)
+        n, mean, se, w, t, lo = paired(base, other, more_is_better=not total)
         if n == 0:  # a run just started, or one on other routes: nothing to compare yet
             print(f"{name:<20} {n:>6}  no record in common with {args.base}")
             continue
-        print(f"{name:<20} {n:>6}  {mean:>+10.2f}  {se:>8.2f}   {w}/{t}/{lo}")
+        b, o = own_values(base, other, total)
+        print(f"{name:<20} {n:>6}  {b:>9.2f}  {o:>10.2f}  {mean:>+10.2f}  {se:>8.2f}   "
+              f"{w}/{t}/{lo}")
         if args.largest > 0:
             median, top, rest = largest(base, other, args.largest)
             gains = ", ".join(f"route {rid} rep {rep} {x:+.2f}" for (rid, rep), x in top)

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from metrics.io import write_run
-from metrics.records import RouteResult, RouteStatus
+from metrics.records import Event, EventKind, RouteResult, RouteStatus
 
 _PATH = Path(__file__).resolve().parents[2] / "scripts" / "paired_comparison.py"
 _spec = importlib.util.spec_from_file_location("paired_comparison", _PATH)
@@ -41,7 +41,8 @@ def test_cli_reads_run_directories(tmp_path, capsys):
     _run(tmp_path / "b", "b", {("0", 0): 100.0, ("0", 1): 30.0})
     assert pc.main([str(tmp_path), "--base", "a", "--metric", "rc"]) == 0
     row = capsys.readouterr().out.splitlines()[-1].split()
-    assert row[:3] == ["b", "2", "+20.00"] and row[-1] == "1/0/1"
+    # RC means over the 2 pairs: a (50 + 40) / 2, b (100 + 30) / 2; diffs +50, -10
+    assert row[:5] == ["b", "2", "45.00", "65.00", "+20.00"] and row[-1] == "1/0/1"
     assert pc.main([str(tmp_path), "--base", "zz"]) == 2
     assert "no run directory 'zz'" in capsys.readouterr().err
 
@@ -73,3 +74,42 @@ def test_cli_largest_row(tmp_path, capsys):
     last = capsys.readouterr().out.splitlines()[-1]
     assert "median +0.00" in last and "route 0 rep 0 +50.00" in last
     assert "mean of the other 2: -5.00" in last
+
+
+def test_paired_wins_for_less_is_better():
+    base = {("0", 0): 3.0, ("0", 1): 0.0, ("1", 0): 1.0}
+    other = {("0", 0): 1.0, ("0", 1): 0.0, ("1", 0): 2.0}  # -2, 0, +1: fewer is a win
+    assert pc.paired(base, other, more_is_better=False)[3:] == (1, 1, 1)
+    assert pc.paired(base, {("0", 0): 0.0}, more_is_better=False)[3:] == (1, 0, 0)
+    assert pc.own_values(base, other, total=True) == (4.0, 3.0)
+    assert pc.own_values(base, other, total=False) == pytest.approx((4 / 3, 1.0))
+
+
+def _offlane_run(path: Path, agent: str, layout: dict[str, int], offlane_pct: dict[str, float]
+                 ) -> None:
+    """Records of route ids with ``layout`` layout hits and an off-lane share of RC 50 of 200 m."""
+    records = []
+    for rid in layout:
+        events = [Event(EventKind.COLLISION_LAYOUT, float(i), (0.0, 0.0, 0.0))
+                  for i in range(layout[rid])]
+        if offlane_pct[rid]:
+            events.append(Event(EventKind.OUTSIDE_ROUTE_LANES, 9.0, (0.0, 0.0, 0.0),
+                                value=offlane_pct[rid]))
+        records.append(RouteResult(rid, 0, RouteStatus.AGENT_TIMED_OUT, tuple(events), 50.0,
+                                   200.0, 10.0, 0.0, "town04", "Clear", "Noon"))
+    write_run(path, records, agent=agent, suite="s", profile="lb1", repetitions=1,
+              total_routes=len(records))
+
+
+def test_cli_sums_layout_hits_and_offlane_metres(tmp_path, capsys):
+    _offlane_run(tmp_path / "a", "a", {"0": 3, "1": 0}, {"0": 40.0, "1": 0.0})
+    _offlane_run(tmp_path / "b", "b", {"0": 1, "1": 1}, {"0": 10.0, "1": 0.0})
+    assert pc.main([str(tmp_path), "--base", "a", "--metric", "collisions_layout"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "less is better" in out[0] and "base sum" in out[1]
+    # a hit 3 + 0, b 1 + 1; diffs -2 and +1: one win (fewer), one loss
+    assert out[-1].split() == ["b", "2", "3.00", "2.00", "-0.50", "1.50", "1/0/1"]
+    assert pc.main([str(tmp_path), "--base", "a", "--metric", "offlane"]) == 0
+    row = capsys.readouterr().out.splitlines()[-1].split()
+    # 40 % and 10 % of the 100 m completed (RC 50 of 200 m): 40 m against 10 m
+    assert row[:5] == ["b", "2", "40.00", "10.00", "-15.00"] and row[-1] == "1/1/0"
