@@ -6,8 +6,10 @@ For each run directory (read with ``metrics.io.read_run``, scored with its own p
 each town of its records, the script prints the number of records, the mean DS, RC and IS
 over those records (the leaderboard's own mean, restricted to one town), how many records
 did not complete and with which status, and the mean share of game time the ego stood still
-(``time_stopped_s / duration_game_s``, from the records' extras). A town whose failures are
-all blocks and timeouts at IS 1.0 is lost to waiting, not to infractions.
+(``time_stopped_s / duration_game_s``, from the records' extras), and the metres driven
+outside the route's lanes, summed over the town's records (``ScoredRoute.offlane_m``, the
+first number of CARLA's off-lane message). A town whose failures are all blocks and timeouts
+at IS 1.0 is lost to waiting, not to infractions.
 
 The DS and RC means per town are those of the ``town`` block of the run's ``tables.csv``
 (``metrics.io.tables.group_block``, TransFuser's result_parser layout); that file has no IS,
@@ -45,6 +47,7 @@ class TownRow:
         is_: mean infraction score over them, in [0, 1].
         failures: status text -> count, for the records that did not complete.
         stopped: mean share of game time stood still, in [0, 1] (NaN if no record has it).
+        offlane_m: metres driven outside the route's lanes, summed over the records.
     """
 
     town: str
@@ -54,6 +57,7 @@ class TownRow:
     is_: float
     failures: dict[str, int]
     stopped: float
+    offlane_m: float = 0.0
 
 
 def breakdown(scored: list) -> list[TownRow]:
@@ -72,7 +76,8 @@ def breakdown(scored: list) -> list[TownRow]:
             ds=sum(s.ds for s in rs) / n, rc=sum(s.rc for s in rs) / n,
             is_=sum(s.is_ for s in rs) / n,
             failures=dict(Counter(s.status for s in rs if RouteStatus(s.status).failed)),
-            stopped=sum(shares) / len(shares) if shares else math.nan))
+            stopped=sum(shares) / len(shares) if shares else math.nan,
+            offlane_m=sum(s.offlane_m for s in rs)))
     return rows
 
 
@@ -81,7 +86,7 @@ def format_row(row: TownRow) -> str:
     fails = ", ".join(f"{c} {SHORT_STATUS.get(k, k)}" for k, c in sorted(row.failures.items()))
     stopped = "   n/a" if math.isnan(row.stopped) else f"{100 * row.stopped:5.1f}%"
     return (f"{row.town or '?':<8} {row.records:>7}  {row.ds:6.2f}  {row.rc:6.2f}  "
-            f"{row.is_:4.2f}  {stopped}   {sum(row.failures.values())}"
+            f"{row.is_:4.2f}  {stopped}  {row.offlane_m:9.1f}   {sum(row.failures.values())}"
             + (f" ({fails})" if fails else ""))
 
 
@@ -103,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
         scored = [score_result(r, meta.profile) for r in results]
         print(f"{run_dir}: {meta.agent} on {meta.suite}, {len(scored)} of "
               f"{meta.total_routes} records (profile {meta.profile})")
-        print("town     records      DS      RC    IS  stopped   not completed")
+        print("town     records      DS      RC    IS  stopped  off-lane m   not completed")
         for row in breakdown(scored):
             print(format_row(row))
     return 0
