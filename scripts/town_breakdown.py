@@ -57,7 +57,7 @@ class TownRow:
     is_: float
     failures: dict[str, int]
     stopped: float
-    offlane_m: float = 0.0
+    offlane_m: float
 
 
 def breakdown(scored: list) -> list[TownRow]:
