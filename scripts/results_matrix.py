@@ -75,10 +75,16 @@ def _eval(suite: str, agent: str, reps: int, workers: int) -> dict:
 def _summary(sittings: list[dict]) -> str:
     """One doc line for a run from all its sittings (oldest first)."""
     last = sittings[-1]
-    wall = sum(x["wall_s"] for x in sittings)
+    # A sitting cut off with its machine (no exit, so no timer) logs wall_s as null.
+    wall = sum(x["wall_s"] for x in sittings if x["wall_s"] is not None)
+    lost = sum(x["wall_s"] is None for x in sittings)
     codes = ", ".join(dict.fromkeys(x["code"] for x in sittings))
     when = f" in {len(sittings)} sittings" if len(sittings) > 1 else ""
-    text = f"- `{last['command']}`: {wall:.0f} s{when} (code {codes})"
+    text = f"- `{last['command']}`: {'over ' if lost else ''}{wall:.0f} s{when} (code {codes}"
+    if lost:
+        plural = "s" if lost > 1 else ""
+        text += f"; wall time of {lost} sitting{plural} not recorded: machine shut down"
+    text += ")"
     if last["records"] < last["total"]:
         text += f"; {last['records']} of {last['total']} records so far, not in the table"
     return text

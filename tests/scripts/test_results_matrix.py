@@ -71,6 +71,10 @@ def test_a_run_over_several_sittings_sums_its_wall_time_and_names_each_code():
               "wall_s": 150.4, "records": 10}
     assert rm._summary([first, second]) == (
         "- `ib-eval --suite s --resume`: 250 s in 2 sittings (code abc1234, def5678)")
+    cut = {**second, "wall_s": None, "note": "machine shut down"}  # the timer died with it
+    assert rm._summary([first, cut, second]) == (
+        "- `ib-eval --suite s --resume`: over 250 s in 3 sittings (code abc1234, def5678; "
+        "wall time of 1 sitting not recorded: machine shut down)")
 
 
 def test_the_report_leaves_partial_runs_out_of_the_table(tmp_path, monkeypatch):
