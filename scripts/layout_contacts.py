@@ -11,10 +11,11 @@ bases of ``harness.world.collisions``; a parked car otherwise) and the last turn
 plan within ``--after-m`` metres before that point. The summary line counts the contacts that
 follow a left or right turn: contacts far from the route just after a turn are an agent that
 ran wide off it, not a lane that touches the curb (that would be near the route, on a
-straight). It also prints where the ego's centre was (the event's location, as CARLA's
-collision test records it) against its nearest lane: on a lane and how far off its centre (the
-car's body reached over the lane's edge: an edge clip), or off every lane (it ran off). The
-summary line counts both.
+straight). Each contact also has its side of the route (left or right of travel). It also
+prints where the ego's centre was (the event's location, as CARLA's collision test records it)
+against its nearest lane: on a lane and how far off its centre (the car's body reached over the
+lane's edge: an edge clip), or off every lane (it ran off). The summary line counts the sides
+and both.
 """
 
 from __future__ import annotations
@@ -45,13 +46,15 @@ def what(other_id: int | None) -> str:
 
 
 def place(route: RouteGeometry, xy: tuple[float, float], after_m: float
-          ) -> tuple[float, float, RoadOption | None]:
+          ) -> tuple[float, float, RoadOption | None, str]:
     """(distance to the route in m, arc length of the foot point in m, last turn within
-    ``after_m`` metres of route before it)."""
-    s, _, dist = route.project(np.asarray(xy, float)[:2], 0, len(route.s) - 1)
+    ``after_m`` metres of route before it, side of the route: ``left`` or ``right`` of the
+    direction of travel)."""
+    s, lateral, dist = route.project(np.asarray(xy, float)[:2], 0, len(route.s) - 1)
     back = route.commands[(route.s >= s[0] - after_m) & (route.s <= s[0])]
     turns = [RoadOption(int(c)) for c in back if int(c) in TURNS]
-    return float(dist[0]), float(s[0]), turns[-1] if turns else None
+    side = "left" if lateral[0] > 0 else "right"
+    return float(dist[0]), float(s[0]), turns[-1] if turns else None, side
 
 
 def lane_offset(town, xy: tuple[float, float]) -> float | None:
@@ -62,9 +65,9 @@ def lane_offset(town, xy: tuple[float, float]) -> float | None:
 
 
 def contacts(run_dir: Path, after_m: float
-             ) -> list[tuple[str, int, str, float, float, str, float | None]]:
-    """(route id, repetition, what, distance m, arc length m, turn name or '-', lane offset m
-    or None) per contact."""
+             ) -> list[tuple[str, int, str, float, str, float, str, float | None]]:
+    """(route id, repetition, what, distance m, side, arc length m, turn name or '-', lane
+    offset m or None) per contact."""
     from harness.world.towns import get_town
     from metrics.io import read_run
     from routes import load_suite
@@ -82,9 +85,9 @@ def contacts(run_dir: Path, after_m: float
                 spec = specs[r.route_id]
                 plans[r.route_id] = RouteGeometry.from_dense(
                     get_town(spec.town).plan_route(spec.keypoints))
-            dist, i, turn = place(plans[r.route_id], e.location[:2], after_m)
+            dist, i, turn, side = place(plans[r.route_id], e.location[:2], after_m)
             off = lane_offset(get_town(r.town), (e.location[0], e.location[1]))
-            rows.append((r.route_id, r.repetition, what(e.other_id), dist, i,
+            rows.append((r.route_id, r.repetition, what(e.other_id), dist, side, i,
                          turn.name.lower() if turn else "-", off))
     return rows
 
@@ -102,22 +105,24 @@ def main(argv: list[str] | None = None) -> int:
               "directories, such as results/matrix/town05-short-like/interactionnet",
               file=sys.stderr)
         return 2
-    total, after_turn, on_lane = 0, Counter(), 0
+    total, after_turn, on_lane, right = 0, Counter(), 0, 0
     for run in args.run_dirs:
         rows = contacts(run, args.after_m)
         print(f"{run}: {len(rows)} layout contacts")
-        for rid, rep, kind, dist, s, turn, off in rows:
+        for rid, rep, kind, dist, side, s, turn, off in rows:
             where = "off every lane" if off is None else f"on a lane, {off:.2f} m off its centre"
-            print(f"  route {rid:>3} rep {rep}  {kind:<10} {dist:5.1f} m from the route at "
+            print(f"  route {rid:>3} rep {rep}  {kind:<10} {dist:5.1f} m {side:<5} of the route at "
                   f"{s:4.0f} m  turn within {args.after_m:g} m before: {turn:<5}  "
                   f"ego centre {where}")
         total += len(rows)
         after_turn.update(turn for *_, turn, _ in rows if turn != "-")
         on_lane += sum(off is not None for *_, off in rows)
+        right += sum(row[4] == "right" for row in rows)
     n_turn = sum(after_turn.values())
     kinds = ", ".join(f"{k} {v}" for k, v in sorted(after_turn.items())) or "none"
     print(f"all runs: {total} layout contacts, {n_turn} within {args.after_m:g} m after a turn "
-          f"({kinds}); ego centre on a lane {on_lane}, off every lane {total - on_lane}")
+          f"({kinds}); ego centre on a lane {on_lane}, off every lane {total - on_lane}; "
+          f"right of the route {right}, left {total - right}")
     return 0
 
 

@@ -38,8 +38,9 @@ def _l_route() -> RouteGeometry:
 
 def test_place_gives_distance_arc_length_and_the_last_turn_behind():
     route = _l_route()
-    dist, i, turn = lc.place(route, (35.0, 4.0), after_m=10)  # 6 m past the turn's end
-    assert (dist, i, turn) == (4.0, 35, RoadOption.LEFT)
+    dist, i, turn, side = lc.place(route, (35.0, 4.0), after_m=10)  # 6 m past the turn's end
+    assert (dist, i, turn, side) == (4.0, 35, RoadOption.LEFT, "left")  # +y: left of east
+    assert lc.place(route, (35.0, -4.0), after_m=10)[3] == "right"
     assert lc.place(route, (45.0, -3.0), after_m=10)[2] is None  # 16 m past: too far back
     assert lc.place(route, (10.0, 0.0), after_m=40)[2] is None  # before the turn
     assert lc.place(route, (45.0, -3.0), after_m=40)[2] is RoadOption.LEFT
@@ -82,11 +83,13 @@ def test_cli_on_a_run_of_the_smoke_suite(tmp_path, capsys):
     row = out[1].split()
     assert row[:5] == ["route", spec.route_id, "rep", "0", "verge"]
     assert float(row[5]) == pytest.approx(5.0, abs=0.1)
+    assert row[6:10] == ["m", "left", "of", "the"]  # 5 m to the left of travel
     q = get_town(spec.town).lane_at((x + off[0], y + off[1]))
     on = q is not None and q.on_lane
     assert out[1].endswith(f"on a lane, {abs(q.lateral):.2f} m off its centre" if on
                            else "off every lane")
     assert out[-1].startswith("all runs: 1 layout contacts")
-    assert out[-1].endswith(f"ego centre on a lane {int(on)}, off every lane {int(not on)}")
+    assert out[-1].endswith(f"ego centre on a lane {int(on)}, off every lane {int(not on)}; "
+                            "right of the route 0, left 1")
     assert lc.main([str(tmp_path / "nothing")]) == 2
     assert "no results.json" in capsys.readouterr().err
