@@ -112,14 +112,16 @@ def _shown(arg: str) -> str:
     return str(Path(arg).relative_to(ROOT)) if arg.startswith(str(ROOT)) else arg
 
 
-def _write_doc(table: str, lines: list[str]) -> None:
+def _write_doc(table: str, lines: list[str], last_date: str) -> None:
+    """Put the table and the run lines between the markers of ``DOC``; ``last_date`` is the
+    date of the newest sitting, so rebuilding the same records rewrites the same text."""
     text = DOC.read_text(encoding="utf-8")
     if BEGIN not in text or END not in text:
         raise SystemExit(f"{DOC} lacks the {BEGIN} / {END} markers")
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
-    body = ("Produced by `.venv/bin/python scripts/results_matrix.py` on "
-            f"{time.strftime('%Y-%m-%d')}; the `ib-eval` runs it made (wall time on this "
+    body = ("Produced by `.venv/bin/python scripts/results_matrix.py` (newest sitting: "
+            f"{last_date}); the `ib-eval` runs it made (wall time on this "
             "2-core machine):\n\n" + "\n".join(lines) + "\n\nThen `ib-report` over the "
             "finished runs of `results/matrix/*/*`, `--out docs/results/leaderboard.csv`:"
             "\n\n" + table.strip())
@@ -159,7 +161,9 @@ def main(argv: list[str] | None = None) -> int:
     BOARD.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run([str(BIN / "ib-report"), *runs, "--out", str(BOARD)], cwd=ROOT, check=True)
     if lines:
-        _write_doc(BOARD.with_suffix(".md").read_text(encoding="utf-8"), lines)
+        dates = [x["date"] for x in sittings if x.get("date")]
+        _write_doc(BOARD.with_suffix(".md").read_text(encoding="utf-8"), lines,
+                   max(dates) if dates else "an unrecorded date")
     print(BOARD.with_suffix(".md").read_text(encoding="utf-8"))
     if interrupted:
         print("results_matrix: interrupted; the same command resumes it", file=sys.stderr)

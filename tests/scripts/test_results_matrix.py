@@ -20,11 +20,13 @@ def test_table_replaces_only_the_marked_block(tmp_path, monkeypatch):
     doc = tmp_path / "results.md"
     doc.write_text(f"# R\n\nintro\n\n{rm.BEGIN}\nold table\n{rm.END}\n\n## after\ntext\n")
     monkeypatch.setattr(rm, "DOC", doc)
-    rm._write_doc("| Method | DS |\n|---|---|\n| expert | 99 |\n", ["- `ib-eval ...`: 12 s"])
+    rm._write_doc("| Method | DS |\n|---|---|\n| expert | 99 |\n", ["- `ib-eval ...`: 12 s"],
+                  "2026-12-01")
     text = doc.read_text()
     assert text.startswith("# R\n\nintro\n\n") and text.endswith(f"{rm.END}\n\n## after\ntext\n")
     assert "old table" not in text and "| expert | 99 |" in text and "`ib-eval ...`: 12 s" in text
-    rm._write_doc("| Method | DS |\n|---|---|\n| expert | 98 |\n", ["- second"])
+    assert "(newest sitting: 2026-12-01);" in text  # the newest sitting's date, not today's
+    rm._write_doc("| Method | DS |\n|---|---|\n| expert | 98 |\n", ["- second"], "2026-12-02")
     assert doc.read_text().count(rm.BEGIN) == 1 and "| expert | 99 |" not in doc.read_text()
 
 
@@ -33,7 +35,7 @@ def test_a_doc_without_markers_is_refused(tmp_path, monkeypatch):
     doc.write_text("# no markers\n")
     monkeypatch.setattr(rm, "DOC", doc)
     with pytest.raises(SystemExit, match="markers"):
-        rm._write_doc("t", ["l"])
+        rm._write_doc("t", ["l"], "2026-12-01")
     assert doc.read_text() == "# no markers\n"
 
 
