@@ -29,7 +29,10 @@ its recorded future (``x`` of its centre then, minus half its length): a plan th
 drive into it, which the collision check then has to stop. Neighbouring frames are 0.25 s
 apart and not independent, so the standard errors are smaller than the data warrant.
 
-Mean ± standard error per group (and per town with ``--by-town``).
+Mean ± standard error per group (and per town with ``--by-town``). A last line gives the
+plan's displacement errors against the expert's future over every frame: ADE (mean over the
+T waypoints of the distance to the expert's position at the same step) and FDE (last step),
+m: the open-loop counterpart of the closed-loop ADE/FDE of ``routes.csv``.
 """
 
 from __future__ import annotations
@@ -202,7 +205,9 @@ def measure(model, ds, frames, args, towns: dict[str, str]) -> list[dict]:
                            targets.agent_size[0].numpy()[valid],
                            args.corridor_m, args.lead_range_m, args.standing_m)
             route = str(ds.index.iloc[i]["route"])
-            row = {"route": route, "town": towns.get(route, "?"),
+            err = np.linalg.norm(plan - expert, axis=1)  # (T,) m
+            row = {"route": route, "town": towns.get(route, "?"), "ade": float(err.mean()),
+                   "fde": float(err[-1]),
                    "lead": lead_group(lead, args.bin_m), "expert_m": path_length(expert),
                    "plan_m": path_length(plan),
                    "past": None if lead is None else bool(plan[-1, 0] > lead[1])}
@@ -219,7 +224,9 @@ def measure(model, ds, frames, args, towns: dict[str, str]) -> list[dict]:
 def report(rows: list[dict], header: str) -> list[str]:
     """Both tables for ``rows``."""
     curves = [r for r in rows if "group" in r]
-    return [header, "curves:", *table(curves, "group"), "car ahead:", *lead_table(rows)]
+    return [header, "curves:", *table(curves, "group"), "car ahead:", *lead_table(rows),
+            f"plan against the expert over {len(rows)} frames: ADE "
+            f"{_mean_se([r['ade'] for r in rows])} m, FDE {_mean_se([r['fde'] for r in rows])} m"]
 
 
 def main(argv: list[str] | None = None) -> int:

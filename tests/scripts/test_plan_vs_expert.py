@@ -97,3 +97,15 @@ def test_lead_table_counts_plans_past_the_rear():
     assert [ln.split()[0] for ln in lines[1:]] == ["none", "stands", "stands"]
     assert lines[2].startswith("stands 0-15 m") and lines[3].startswith("stands 15-30 m")
     assert lines[3].rstrip().endswith("1 (50 %)") and lines[1].rstrip().endswith("-")
+
+
+def test_report_ends_with_the_displacement_errors():
+    rows = [{"lead": "none", "expert_m": 40.0, "plan_m": 38.0, "past": None, "ade": 1.0,
+             "fde": 2.0, "group": "straight", "turn": 0.0, "plan_turn": 0.0, "off1": 0.0,
+             "offT": 0.0},
+            {"lead": "none", "expert_m": 0.0, "plan_m": 1.0, "past": None, "ade": 3.0,
+             "fde": 4.0}]
+    lines = po.report(rows, "head")
+    assert lines[0] == "head" and lines[2].startswith("group")
+    assert lines[-1] == ("plan against the expert over 2 frames: ADE +2.00 ± 1.00 m, "
+                         "FDE +3.00 ± 1.00 m")
