@@ -42,6 +42,7 @@ import sys
 from collections import defaultdict
 from dataclasses import replace
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import torch
@@ -71,30 +72,27 @@ def path_length(path: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
 
 
-def signed_offsets(points: np.ndarray, path: np.ndarray) -> np.ndarray:
+def signed_offsets(points: np.ndarray, path: np.ndarray, extend_m: float = 1000.0
+                   ) -> np.ndarray:
     """Signed distance (m, right of travel positive) of each of ``points`` ((K, 2)) from the
     polyline origin -> ``path`` ((T, 2)), all in the ego frame (x ahead, y right). The last
-    segment is extended beyond its end, and the first before the origin."""
+    segment is extended ``extend_m`` beyond its end, and the first as far before the origin."""
+    from agents.route_geometry import RouteGeometry
+
     pts = np.concatenate([np.zeros((1, 2)), np.asarray(path, float)])
-    seg = np.diff(pts, axis=0)
-    length = np.linalg.norm(seg, axis=1)
-    keep = length > 1e-3
-    a, seg, length = pts[:-1][keep], seg[keep], length[keep]
-    if len(seg) == 0:
+    moved = np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-3
+    if not moved.any():
         raise ValueError("the path has no length")
-    q = np.asarray(points, float)[:, None, :]  # (K, 1, 2)
-    u = ((q - a) * seg).sum(-1) / length ** 2  # (K, S) position along each segment
-    lo = np.where(np.arange(len(seg)) == 0, -np.inf, 0.0)
-    hi = np.where(np.arange(len(seg)) == len(seg) - 1, np.inf, 1.0)
-    u = np.clip(u, lo, hi)
-    foot = a + u[..., None] * seg  # (K, S, 2)
-    dist = np.linalg.norm(q - foot, axis=-1)
-    k = dist.argmin(axis=1)
-    rel = q[:, 0] - foot[np.arange(len(k)), k]
-    s = seg[k]
-    # in (x ahead, y right) the right of travel along s = (sx, sy) is (-sy, sx): (1, 0) -> (0, 1)
-    side = np.sign(-s[:, 1] * rel[:, 0] + s[:, 0] * rel[:, 1])
-    return side * dist[np.arange(len(k)), k]
+    pts = pts[np.concatenate([[True], moved])]  # no repeated points
+    first, last = pts[1] - pts[0], pts[-1] - pts[-2]
+    line = np.concatenate([pts[:1] - extend_m * first / np.linalg.norm(first), pts,
+                           pts[-1:] + extend_m * last / np.linalg.norm(last)])
+    n = len(line)
+    geo = RouteGeometry.from_dense(SimpleNamespace(points=line, yaw=np.zeros(n),
+                                                   commands=np.zeros(n, int)))
+    # project's "left > 0" holds in a right-handed frame; the ego frame (x ahead, y right)
+    # is its mirror image, so here the same sign is right of travel
+    return geo.project(np.asarray(points, float), 0, n - 1)[1]
 
 
 def group_of(turn_deg: float, threshold: float) -> str:
