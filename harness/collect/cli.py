@@ -3,6 +3,8 @@
     ib-collect --suite training --agent expert --out data/training
     ib-collect --suite training --out data/training --workers 2
     ib-collect --suite smoke --out data/smoke --route-ids 0 --max-frames 40
+    ib-collect --suite training --out data/recovery --recovery   # perturbed expert
+    ib-collect --suite training --out data/augmented --augment   # shifted twins
 
 One sample per frame at ``--frames-per-second`` (4 Hz, LAV), with ``--horizon`` future
 steps (20 = 5 s). Re-running the same command on the same ``--out`` resumes: routes
@@ -14,7 +16,9 @@ again to retry them); 2 bad input, one line, before any work; 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
+import json
 import shutil
 import signal
 import sys
@@ -24,6 +28,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from agents.registry import AgentNotFoundError, agent_label, canonical_spec, resolve_agent
+from harness.collect.augment import AUGMENT
 from harness.collect.collector import CollectSettings, collect_episode, ticks_per_frame
 from harness.collect.manifest import (
     check_resumable,
@@ -31,6 +36,7 @@ from harness.collect.manifest import (
     new_manifest,
     record_route,
 )
+from harness.collect.perturb import RECOVERY
 from harness.collect.storage import (
     StorageError,
     read_manifest,
@@ -82,11 +88,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="future steps per sample at the recording rate (default 20 = 5 s)")
     p.add_argument("--route-ids", nargs="+", metavar="ID", help="only these routes")
     p.add_argument("--max-frames", type=_positive(int), metavar="N",
-                   help="stop each route after N frames")
+                   help="stop each route after N frame times")
     p.add_argument("--frames-per-shard", type=_positive(int), default=64, metavar="N")
     p.add_argument("--jpeg-quality", type=int, default=90, choices=range(1, 101),
                    metavar="Q", help="1..100 (default 90)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="added to route seeds")
+    p.add_argument("--recovery", action="store_true",
+                   help="perturb the agent's steering now and then and keep only the frames "
+                        "whose horizon is unperturbed (recovery data; harness/collect/perturb.py)")
+    p.add_argument("--recovery-every", type=_positive(float), metavar="S",
+                   help=f"mean gap between perturbations, s (default {RECOVERY.every_s:g}; "
+                        "needs --recovery)")
+    p.add_argument("--augment", action="store_true",
+                   help="give some frames a twin rendered with the ego shifted sideways and "
+                        "turned, whose future rejoins the expert's path (harness/collect/"
+                        "augment.py)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -108,6 +124,11 @@ def _writable(out: Path) -> None:
         raise InputError(f"--out {out} is not writable ({e.strerror or e})") from None
 
 
+def _as_json(config) -> dict:
+    """A config dataclass as the manifest stores it (tuples as lists)."""
+    return json.loads(json.dumps(dataclasses.asdict(config)))
+
+
 def _prepare(argv: list[str] | None):
     args = build_parser().parse_args(argv)
     try:
@@ -127,13 +148,23 @@ def _prepare(argv: list[str] | None):
         raise InputError(f"--agent-config {args.agent_config} does not exist")
     if args.ray_address and args.backend != Backend.RAY.value:
         raise InputError("--ray-address needs --backend ray")
+    if args.recovery_every is not None and not args.recovery:
+        raise InputError("--recovery-every needs --recovery")
+    perturb = None
+    if args.recovery:
+        perturb = (RECOVERY if args.recovery_every is None
+                   else dataclasses.replace(RECOVERY, every_s=args.recovery_every))
+    augment = AUGMENT if args.augment else None
     out = Path(args.out)
     settings = CollectSettings(out_dir=str(out.resolve()), frames_per_second=args.frames_per_second,
                                horizon=args.horizon, frames_per_shard=args.frames_per_shard,
-                               jpeg_quality=args.jpeg_quality, max_frames=args.max_frames)
+                               jpeg_quality=args.jpeg_quality, max_frames=args.max_frames,
+                               perturb=perturb, augment=augment)
     manifest = new_manifest(suite.name, agent_label(args.agent), args.frames_per_second,
                             args.horizon, 1.0 / world.dt, list(settings.sensors),
-                            args.frames_per_shard, args.jpeg_quality)
+                            args.frames_per_shard, args.jpeg_quality,
+                            None if perturb is None else _as_json(perturb),
+                            None if augment is None else _as_json(augment))
     if (out / "manifest.json").exists():
         try:
             old = read_manifest(out)

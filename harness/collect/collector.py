@@ -12,6 +12,12 @@ pixel-aligned semantic twins, the LiDAR, GNSS, IMU, speedometer), the privileged
 objects, governing hazard), the GNSS target and command of :mod:`~agents.interactionnet.
 navigation` on the true pose, and after the agent acted, the stop label. Futures come from
 the rollout itself (:mod:`harness.collect.futures`).
+
+With ``CollectSettings.perturb`` the expert's steering is perturbed now and then
+(:mod:`harness.collect.perturb`, recovery data); frames whose horizon holds a perturbed
+tick are not rendered or written, and a collision ends the route's recording
+(``truncated``). With ``CollectSettings.augment`` some frames get a shifted twin, rendered
+from a copy of the state (:mod:`harness.collect.augment`).
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ from __future__ import annotations
 import math
 import time
 import traceback
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,17 +33,22 @@ import numpy as np
 
 from agents.api import AutonomousAgent, Track, downsample_route
 from agents.interactionnet.navigation import RouteNavigator, to_ego
+from harness.collect.augment import TWIN_INDEX_OFFSET, AugmentConfig, Augmenter
 from harness.collect.futures import FutureBuffer, Snapshot
+from harness.collect.perturb import PerturbConfig, Perturber
 from harness.collect.sample import FrameSample, world_to_ego_xy, world_to_ego_yaw
 from harness.collect.storage import LIDAR_KEEP, RouteSummary, RouteWriter
 from harness.runner.episode import EpisodeConfig, EpisodeProgress, EpisodeTask, ReportFn
 from harness.runner.episode import failed_result as _failed
 from harness.runner.plan import gps_plan, world_plan
 from harness.world.state import ActorClass
-from metrics.records import RouteResult, RouteStatus
+from metrics.records import EventKind, RouteResult, RouteStatus
 
 VEHICLE_CLASSES = (int(ActorClass.VEHICLE), int(ActorClass.PARKED), int(ActorClass.BICYCLE))
 """Actor classes recorded as vehicles (boxes of the vehicle class, futures)."""
+COLLISIONS = (EventKind.COLLISION_VEHICLE, EventKind.COLLISION_PEDESTRIAN,
+              EventKind.COLLISION_LAYOUT)
+"""Events that end a perturbed route's recording."""
 BOX_CLASSES = VEHICLE_CLASSES + (int(ActorClass.PEDESTRIAN),)
 """Actor classes recorded as boxes."""
 STOP_REASONS = ("light", "stop_sign")
@@ -72,7 +83,10 @@ class CollectSettings:
         sensors: the recorded sensor declarations (CARLA dicts).
         frames_per_shard: frames per shard file.
         jpeg_quality: JPEG quality of the RGB images.
-        max_frames: stop a route after this many frames (None: drive it to its end).
+        max_frames: stop a route after this many frame times, written or not (None: drive
+            it to its end).
+        perturb: steering perturbations for recovery data (None: the agent drives alone).
+        augment: shifted twins of frames, recovery data without perturbing (None: none).
     """
 
     out_dir: str
@@ -82,6 +96,8 @@ class CollectSettings:
     frames_per_shard: int = 64
     jpeg_quality: int = 90
     max_frames: int | None = None
+    perturb: PerturbConfig | None = None
+    augment: AugmentConfig | None = None
 
 
 def ticks_per_frame(frames_per_second: float, dt: float) -> int:
@@ -140,20 +156,31 @@ class _Recorder:
         self.nav = RouteNavigator(self.world.route.points[keep],
                                   self.world.route.commands[keep])
         self.rig = SensorRig(list(self.s.sensors), self.world.map, r.weather, r.daytime, seed)
+        # Twins need their own rig: a rig renders a sensor once per sensor_tick slot.
+        self.twin_rig = (SensorRig(list(self.s.sensors), self.world.map, r.weather, r.daytime,
+                                   seed) if self.s.augment is not None else None)
         self.specs = parse_sensor_specs(list(self.s.sensors))
-        self.buffer = FutureBuffer(self.s.horizon)
+        self.buffer = FutureBuffer(self.s.horizon, recover_m=(
+            self.s.augment.recover_m if self.s.augment is not None else 15.0))
         self.writer = RouteWriter(Path(self.s.out_dir), r.route_id, self.s.frames_per_shard,
                                   self.s.jpeg_quality)
         self.frames = 0
+        self.perturber = (Perturber(self.s.perturb, seed) if self.s.perturb is not None
+                          else None)
+        self.dropped: set[int] = set()
+        self.collided = False
+        self.augmenter = (Augmenter(self.s.augment, seed) if self.s.augment is not None
+                          else None)
 
     # ------------------------------------------------------------------ frames
-    def _record(self, target_world: np.ndarray, command: int) -> FrameSample:
+    def _record(self, target_world: np.ndarray, command: int, state, index: int,
+                rig=None) -> FrameSample:
+        """One sample of ``state`` (the world's, or a twin's with ``rig`` its rig)."""
         from harness.sensors.privileged import POINTPILLARS_BEV, HazardKind, privileged_view
         from harness.sensors.projection import sensor_to_ego
         from harness.sensors.specs import SensorType
 
-        state = self.state
-        data = self.rig.render(state)
+        data = (rig or self.rig).render(state)
         view = privileged_view(state, self.world.map, self.world.route, bev=POINTPILLARS_BEV)
         e = state.ego
         pose = np.array([e.x, e.y, e.yaw])
@@ -178,7 +205,7 @@ class _Recorder:
         kind = 0 if hz is None else (1 if hz.kind is HazardKind.TRAFFIC_LIGHT else 2)
         t_count = self.s.horizon
         return FrameSample(
-            route=self.route.route_id, index=self.frames, t=float(state.t),
+            route=self.route.route_id, index=index, t=float(state.t),
             sim_frame=int(state.frame),
             rgb=tuple(np.asarray(d) for _, d in by_type.get(SensorType.RGB, [])),
             semantic=tuple(np.asarray(d) for _, d in by_type.get(SensorType.SEMANTIC, [])),
@@ -226,36 +253,57 @@ class _Recorder:
         reason = getattr(getattr(plan, "reason", None), "value", None)
         if reason is None:
             return sample
-        from dataclasses import replace
-
         return replace(sample, stop=sample.stop or reason in STOP_REASONS)
 
     # ------------------------------------------------------------------ driver
     def run(self) -> tuple[RouteStatus, bool]:
-        """Drive the route; returns (status, truncated by ``max_frames``)."""
+        """Drive the route; returns (status, truncated by ``max_frames`` or, with
+        perturbations, by a collision)."""
         from harness.world.control import validate_control
 
         last_report = time.perf_counter()
         while True:
             e = self.state.ego
             target, command = self.nav.step(np.array([e.x, e.y]))
-            sample = None
-            if self.state.frame % self.every == 0:
-                sample = self._record(target, command)
+            perturbed = (self.perturber is not None
+                         and self.perturber.update(float(self.state.t), float(e.speed)))
+            frame = self.state.frame % self.every == 0
+            sample = twin = None
+            if frame and not perturbed:
+                sample = self._record(target, command, self.state, self.frames)
+                shifted = self.augmenter.twin(self.state) if self.augmenter else None
+                if shifted is not None:
+                    twin = self._record(target, command, shifted,
+                                        TWIN_INDEX_OFFSET + self.frames, self.twin_rig)
             try:
                 control = self._act()
                 validate_control(control)
             except Exception as e:
                 raise AgentError(f"run_step at t={self.state.t:.2f} s: {type(e).__name__}: "
                                  f"{e}") from e
-            if sample is not None:
-                for done in self.buffer.push(self._expert_stop(sample), self._snapshot()):
-                    self.writer.add(done)
+            if frame:
+                if sample is None:
+                    self.dropped.add(self.frames)
+                samples = [self._expert_stop(sample)] if sample is not None else []
+                twins = [self._expert_stop(twin)] if twin is not None else []
+                for done in self.buffer.push(samples, self._snapshot(), twins):
+                    self._write(done)
                 self.frames += 1
                 if self.s.max_frames is not None and self.frames >= self.s.max_frames:
                     return RouteStatus.FAILED, True
+            if perturbed:
+                # This tick's control moves every later pose: the futures of all waiting
+                # samples now hold a perturbed step (the frame just released does not).
+                self.dropped.update(p.index % TWIN_INDEX_OFFSET for p in self.buffer.waiting())
+                control = replace(control, steer=self.perturber.steer(control.steer))
             self.state = self.world.step(control)
-            _, status = self.criteria.update(self.state)
+            events, status = self.criteria.update(self.state)
+            if self.perturber is not None and any(ev.kind in COLLISIONS for ev in events):
+                # Every waiting sample's future now holds the contact, and what follows
+                # it (a wedged or stopped ego) is no recovery: the route's recording ends.
+                self.dropped.update(p.index % TWIN_INDEX_OFFSET for p in self.buffer.waiting())
+                self.collided = True
+                return RouteStatus.FAILED, True
             if status is not None:
                 return status, False
             now = time.perf_counter()
@@ -264,9 +312,25 @@ class _Recorder:
                 self.report(EpisodeProgress(self.task.key, float(self.criteria.route_completion),
                                             float(self.state.t), now - self.t0))
 
+    def recovery_extras(self) -> dict[str, int]:
+        """With perturbations: how many started, the frame times ``dropped`` (not written)
+        and whether a collision ended the recording (``collided``); with twins, how many
+        were made (``twins``, dropped ones included)."""
+        out = {}
+        if self.perturber is not None:
+            out.update(perturbations=self.perturber.count, dropped=len(self.dropped),
+                       collided=int(self.collided))
+        if self.augmenter is not None:
+            out.update(twins=self.augmenter.count)
+        return out
+
+    def _write(self, sample: FrameSample) -> None:
+        if sample.index % TWIN_INDEX_OFFSET not in self.dropped:
+            self.writer.add(sample)
+
     def finish(self) -> RouteSummary:
         for done in self.buffer.flush():
-            self.writer.add(done)
+            self._write(done)
         return self.writer.close()
 
 
@@ -321,5 +385,5 @@ def collect_episode(settings: CollectSettings, task: EpisodeTask, config: Episod
         duration_system_s=wall, town=r.town, weather=r.weather, daytime=r.daytime,
         extras={"collect": {"frames": summary.frames, "bytes": summary.bytes,
                             "shards": summary.shards, "truncated": truncated,
-                            "wall_s": round(wall, 3)}},
+                            "wall_s": round(wall, 3), **rec.recovery_extras()}},
     )

@@ -3,15 +3,19 @@
 ``manifest.json`` (JSON at the edge; built and read here only)::
 
     format_version, suite, agent, frames_per_second, horizon, sim_hz, sensors (the recorded
-    declarations), frames_per_shard, jpeg_quality, bev (stored grid), lidar_keep,
+    declarations), perturb (the recovery perturbations' settings, or null), augment (the
+    shifted twins' settings, or null),
+    frames_per_shard, jpeg_quality, bev (stored grid), lidar_keep,
     code_version (git commit, "+dirty" with local changes), created, updated,
     routes: {route_id: {status: complete|failed, frames, bytes, shards, seed, town, weather,
-             daytime, drive_status, route_completion, truncated, wall_s, failure}},
+             daytime, drive_status, route_completion, truncated, wall_s, failure,
+             perturbations, dropped, collided (with perturb: started, frame times not
+             written, 1 if a collision ended the recording), twins (with augment: made)}},
     counts: {routes, frames, bytes}        # over complete routes
 
 A route is ``complete`` once its data is in place; ``failed`` routes (the world, a sensor
 or the agent raised) hold no data and are collected again by a resumed run. Settings that
-change the data (rate, horizon, sensors, agent, suite) must match to resume.
+change the data (rate, horizon, sensors, agent, suite, perturbations, twins) must match to resume.
 """
 
 from __future__ import annotations
@@ -26,7 +30,8 @@ from metrics.records import RouteResult
 
 COMPLETE = "complete"
 FAILED = "failed"
-RESUME_KEYS = ("suite", "agent", "frames_per_second", "horizon", "sim_hz", "sensors")
+RESUME_KEYS = ("suite", "agent", "frames_per_second", "horizon", "sim_hz", "sensors", "perturb",
+               "augment")
 """Manifest settings a resumed collection must share."""
 
 
@@ -50,13 +55,16 @@ def _now() -> str:
 
 def new_manifest(suite: str, agent: str, frames_per_second: float, horizon: int,
                  sim_hz: float, sensors: list[dict[str, Any]], frames_per_shard: int,
-                 jpeg_quality: int) -> dict[str, Any]:
-    """A manifest with no route yet."""
+                 jpeg_quality: int, perturb: dict[str, Any] | None = None,
+                 augment: dict[str, Any] | None = None) -> dict[str, Any]:
+    """A manifest with no route yet (``perturb``, ``augment``: their settings as JSON)."""
     now = _now()
     return {
         "format_version": FORMAT_VERSION, "suite": suite, "agent": agent,
         "frames_per_second": float(frames_per_second), "horizon": int(horizon),
         "sim_hz": float(sim_hz), "sensors": [dict(s) for s in sensors],
+        "perturb": None if perturb is None else dict(perturb),
+        "augment": None if augment is None else dict(augment),
         "frames_per_shard": int(frames_per_shard), "jpeg_quality": int(jpeg_quality),
         "bev": {"x_min": -10.0, "x_max": 70.0, "y_min": -40.0, "y_max": 40.0,
                 "resolution": 0.25, "channels": ["road", "lane_line", "unavailable"]},
@@ -94,6 +102,8 @@ def record_route(manifest: dict[str, Any], result: RouteResult, seed: int) -> di
     else:
         entry.update(status=COMPLETE, frames=int(info["frames"]), bytes=int(info["bytes"]),
                      shards=int(info["shards"]), truncated=bool(info["truncated"]))
+        entry.update({k: int(info[k]) for k in ("perturbations", "dropped", "collided", "twins")
+                      if k in info})
     manifest["routes"][result.route_id] = entry
     done = [manifest["routes"][r] for r in complete_routes(manifest)]
     manifest["counts"] = {"routes": len(done), "frames": sum(e["frames"] for e in done),

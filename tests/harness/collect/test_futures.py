@@ -43,7 +43,7 @@ def test_buffer_releases_samples_after_horizon_and_flushes():
     out = []
     for i in range(4):
         f = random_frame(seed=i, index=i, horizon=2, n_boxes=1)
-        out += buf.push(f, _snap([float(i), 0, 0]))
+        out += buf.push([f], _snap([float(i), 0, 0]))
         assert len(out) == max(0, i - 1)
     out += buf.flush()
     assert [f.index for f in out] == [0, 1, 2, 3]
