@@ -29,6 +29,14 @@ its recorded future (``x`` of its centre then, minus half its length): a plan th
 drive into it, which the collision check then has to stop. Neighbouring frames are 0.25 s
 apart and not independent, so the standard errors are smaller than the data warrant.
 
+**Twins** (``--frames twins``: the shifted twins of an ``ib-collect --augment`` directory,
+whose recorded future rejoins the expert's path over ``recover_m``): ``shift``, the expert's
+recorded position seen from the twin (m, right positive: a twin shifted left has its path
+to the right), and ``back``, the share of the shift the plan's last waypoint takes back,
+``1 + off@T / shift`` (0: the plan runs parallel to the path, 1: it ends on the path).
+Grouped by the side the twin was shifted to. Without ``--frames`` only recorded frames are
+used.
+
 Mean ± standard error per group (and per town with ``--by-town``). A last line gives the
 plan's displacement errors against the expert's future over every frame: ADE (mean over the
 T waypoints of the distance to the expert's position at the same step) and FDE (last step),
@@ -185,9 +193,47 @@ def lead_table(rows: list[dict]) -> list[str]:
     return out
 
 
-def measure(model, ds, frames, args, towns: dict[str, str]) -> list[dict]:
+def twin_shifts(index) -> dict[int, float]:
+    """Dataset row -> ``shift`` (see the module doc) for every twin row of ``index`` (a
+    dataset's index: ``route``, ``index``, ``ego_x``, ``ego_y``, ``ego_yaw``)."""
+    from harness.collect.augment import TWIN_INDEX_OFFSET
+    from harness.collect.sample import world_to_ego_xy
+
+    poses = {(str(r), int(i)): (x, y, a) for r, i, x, y, a in zip(
+        index["route"], index["index"], index["ego_x"], index["ego_y"], index["ego_yaw"],
+        strict=True)}
+    out = {}
+    for row, (r, i) in enumerate(zip(index["route"], index["index"], strict=True)):
+        if int(i) < TWIN_INDEX_OFFSET:
+            continue
+        frame = poses.get((str(r), int(i) - TWIN_INDEX_OFFSET))
+        if frame is not None:
+            twin = np.array(poses[(str(r), int(i))], float)
+            out[row] = float(world_to_ego_xy(np.array([frame[:2]], float), twin)[0, 1])
+    return out
+
+
+def twin_table(rows: list[dict]) -> list[str]:
+    """The twins table: per side shifted to, frames, |shift|, off@T and the share taken back."""
+    out = ["shifted   frames  |shift| m       off@T m         taken back"]
+    by: dict[str, list[dict]] = defaultdict(list)
+    for r in rows:
+        if "back" in r:
+            by["left" if r["shift"] > 0 else "right"].append(r)
+    for g in ("left", "right"):
+        rs = by.get(g, [])
+        if rs:
+            out.append(f"{g:<9} {len(rs):>6}  {_mean_se([abs(r['shift']) for r in rs]):>13}  "
+                       f"{_mean_se([r['offT'] for r in rs]):>13}  "
+                       f"{_mean_se([r['back'] for r in rs]):>13}")
+    return out
+
+
+def measure(model, ds, frames, args, towns: dict[str, str],
+            shifts: dict[int, float] | None = None) -> list[dict]:
     """One row per frame: route, town, the car-ahead measures and, where the expert's path
-    is long enough, the curve measures (see the module doc)."""
+    is long enough, the curve measures (see the module doc); for twins (``shifts``: dataset
+    row -> shift) also ``shift`` and ``back``."""
     from agents.interactionnet.dataset import collate
 
     rows = []
@@ -215,15 +261,19 @@ def measure(model, ds, frames, args, towns: dict[str, str]) -> list[dict]:
                 row.update(group=group_of(turn, args.turn_deg), turn=turn,
                            plan_turn=heading_change_deg(plan), off1=float(off[0]),
                            offT=float(off[-1]))
+                shift = (shifts or {}).get(i)
+                if shift is not None and abs(shift) > 1e-6:
+                    row.update(shift=shift, back=1.0 + row["offT"] / shift)
             rows.append(row)
     return rows
 
 
 def report(rows: list[dict], header: str) -> list[str]:
-    """Both tables for ``rows``."""
+    """Both tables for ``rows`` (and the twins table if they are twins)."""
     curves = [r for r in rows if "group" in r]
+    twins = ["twins:", *twin_table(rows)] if any("back" in r for r in rows) else []
     return [header, "curves:", *table(curves, "group"), "car ahead:", *lead_table(rows),
-            f"plan against the expert over {len(rows)} frames: ADE "
+            *twins, f"plan against the expert over {len(rows)} frames: ADE "
             f"{_mean_se([r['ade'] for r in rows])} m, FDE {_mean_se([r['fde'] for r in rows])} m"]
 
 
@@ -246,19 +296,24 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--standing-m", type=float, default=1.0)
     p.add_argument("--bin-m", type=float, default=15.0)
     p.add_argument("--by-town", action="store_true", help="also the tables per town")
+    p.add_argument("--frames", choices=("recorded", "twins"), default="recorded",
+                   help="the recorded frames (default) or the shifted twins (ib-collect "
+                        "--augment)")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
     for pt in args.checkpoint:
         model, _ = load_model(pt, InteractionNet)
         model.config = replace(model.config, det_min_score=DEFAULT_DET_MIN_SCORE)
         ds = InteractionNetDataset(args.data, model.config, require_full_future=True)
-        frames = range(0, len(ds), args.every)
-        rows = measure(model, ds, frames, args, _towns(ds.manifest))
+        shifts = twin_shifts(ds.index)
+        pick = [i for i in range(len(ds)) if (i in shifts) == (args.frames == "twins")]
+        frames = pick[::args.every]
+        rows = measure(model, ds, frames, args, _towns(ds.manifest), shifts)
         n_curves = sum("group" in r for r in rows)
         print("\n".join(report(rows, (
-            f"{pt}: {len(rows)} frames of {args.data} (1 in {args.every} of those with a full "
-            f"future); curves: the {n_curves} with an expert path >= {args.min_path_m:g} m, "
-            f"by expert turn > {args.turn_deg:g} deg"))))
+            f"{pt}: {len(rows)} {args.frames} frames of {args.data} (1 in {args.every} of "
+            f"those with a full future); curves: the {n_curves} with an expert path >= "
+            f"{args.min_path_m:g} m, by expert turn > {args.turn_deg:g} deg"))))
         if args.by_town:
             for town in sorted({r["town"] for r in rows}):
                 print("\n".join(report([r for r in rows if r["town"] == town], f"-- {town}")))

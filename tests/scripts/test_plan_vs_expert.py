@@ -109,3 +109,27 @@ def test_report_ends_with_the_displacement_errors():
     assert lines[0] == "head" and lines[2].startswith("group")
     assert lines[-1] == ("plan against the expert over 2 frames: ADE +2.00 ± 1.00 m, "
                          "FDE +3.00 ± 1.00 m")
+
+
+def test_twin_shifts_are_the_recorded_position_seen_from_the_twin():
+    import pandas as pd
+
+    from harness.collect.augment import TWIN_INDEX_OFFSET
+    # Frame 3 at the origin facing +x; its twin 1.5 m to the left (+y world) facing +x: the
+    # recorded position is 1.5 m to the twin's right. Frame 4 has no twin.
+    index = pd.DataFrame({"route": ["7", "7", "7"], "index": [3, 4, TWIN_INDEX_OFFSET + 3],
+                          "ego_x": [0.0, 2.0, 0.0], "ego_y": [0.0, 0.0, 1.5],
+                          "ego_yaw": [0.0, 0.0, 0.0]})
+    assert po.twin_shifts(index) == {2: pytest.approx(1.5)}
+
+
+def test_twin_table_measures_the_share_taken_back():
+    rows = [{"shift": 1.5, "offT": -1.5, "back": 0.0},   # runs parallel
+            {"shift": 1.0, "offT": 0.0, "back": 1.0},    # ends on the path
+            {"shift": -2.0, "offT": 1.0, "back": 0.5},   # half way back
+            {"shift": 0.5, "offT": 0.0}]                 # no back: not a measured twin
+    lines = po.twin_table(rows)
+    assert lines[1].split()[:2] == ["left", "2"] and "+0.50 ± 0.50" in lines[1]
+    assert lines[2].split()[:2] == ["right", "1"] and lines[2].rstrip().endswith("+0.50 ± 0.00")
+    assert po.report([{**r, "lead": "none", "expert_m": 20.0, "plan_m": 20.0, "past": None,
+                       "ade": 1.0, "fde": 1.0} for r in rows[:1]], "h")[-4] == "twins:"
