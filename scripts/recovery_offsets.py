@@ -9,7 +9,8 @@ route near the previous frame's foot (``--window-m`` plus the distance moved eit
 of it, the first frame onto the whole route), so a route that passes the same place twice
 is not confused.
 
-One table row per directory: frames, the median and 90th / 99th percentiles of |offset| and
+One table row per directory (and, where it holds twins, one for its recorded frames and
+one for its twins): frames, the median and 90th / 99th percentiles of |offset| and
 |heading error|, and the share of frames more than 0.5 m and 1 m off the route. A
 perturbed collection (``ib-collect --recovery``) should show the ego off the lane centre in
 a share of its frames that the expert alone never gives; so should one with shifted twins
@@ -66,8 +67,9 @@ def summary(lateral: np.ndarray, heading: np.ndarray) -> dict[str, float]:
             "over05": float((a > 0.5).mean()), "over1": float((a > 1.0).mean())}
 
 
-def measure(data: Path, window_m: float) -> dict[str, float]:
-    """:func:`summary` over every complete route of one collection directory."""
+def measure(data: Path, window_m: float) -> dict[str, dict[str, float]]:
+    """:func:`summary` over every complete route of one collection directory: of all its
+    frames (``all``), and where it holds twins, of the recorded frames and the twins."""
     import pandas as pd
 
     from agents.route_geometry import RouteGeometry
@@ -78,7 +80,7 @@ def measure(data: Path, window_m: float) -> dict[str, float]:
     manifest = json.loads((data / "manifest.json").read_text())
     suite = {r.route_id: r for r in load_suite(manifest["suite"]).routes}
     index = pd.read_csv(data / "index.csv", dtype={"route": str})
-    lats, heads = [], []
+    lats, heads, twin = [], [], []
     for route_id, rows in index.groupby("route", sort=False):
         spec = suite[route_id]
         geo = RouteGeometry.from_dense(get_town(spec.town).plan_route(spec.keypoints))
@@ -89,9 +91,14 @@ def measure(data: Path, window_m: float) -> dict[str, float]:
                                   rows["ego_yaw"].to_numpy(float), window_m)
         lats.append(lat)
         heads.append(head)
+        twin.append(rows["index"].to_numpy() >= TWIN_INDEX_OFFSET)
     if not lats:
-        return summary(np.zeros(0), np.zeros(0))
-    return summary(np.concatenate(lats), np.concatenate(heads))
+        return {"all": summary(np.zeros(0), np.zeros(0))}
+    lat, head, twin = np.concatenate(lats), np.concatenate(heads), np.concatenate(twin)
+    out = {"all": summary(lat, head)}
+    if twin.any():
+        out.update(recorded=summary(lat[~twin], head[~twin]), twins=summary(lat[twin], head[twin]))
+    return out
 
 
 def table(results: dict[str, dict[str, float]]) -> list[str]:
@@ -121,7 +128,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"recovery_offsets: {d} is not an ib-collect directory (no index.csv or "
                   "manifest.json); pass the --out of an ib-collect run", file=sys.stderr)
             return 2
-    results = {d: measure(Path(d), args.window_m) for d in args.data}
+    results = {}
+    for d in args.data:
+        for kind, r in measure(Path(d), args.window_m).items():
+            results[d if kind == "all" else f"{d} ({kind})"] = r
     print("\n".join(table(results)))
     return 0
 

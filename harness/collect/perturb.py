@@ -55,8 +55,9 @@ class PerturbConfig:
 
 
 RECOVERY = PerturbConfig()
-"""The ``ib-collect --recovery`` preset: offsets of about 0.5-2 m from the lane centre at
-urban speeds (measured in docs/interactionnet.md, "Recovery data")."""
+"""The ``ib-collect --recovery`` preset. On 5 ``training`` routes it put only 2.5 % of the
+kept frames more than 0.5 m off the route, and collisions ended 2 of the 5 recordings
+(docs/interactionnet.md, "Recovery data"): ``--augment`` gives more such frames."""
 
 
 class Perturber:
@@ -98,8 +99,9 @@ class Perturber:
 
         While a perturbation is active the agent's own steering is cut off: the steer is
         held at the agent's value of the perturbation's first tick, plus the triangular
-        offset, kept in [-1, 1]. (Added to the expert's live steer the offset is mostly
-        corrected within the perturbation itself: the ego strayed about 0.1 m.)
+        offset, kept in [-1, 1]. (Added to the expert's live steer instead, the offset was
+        corrected within the perturbation itself: on one route the kept frames' 90th
+        percentile offset from the route was 0.11 m.)
         """
         if not self.active:
             return float(steer)

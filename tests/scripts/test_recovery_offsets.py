@@ -59,3 +59,20 @@ def test_not_a_collection_is_exit_2(tmp_path, capsys):
     assert ro.main(["--data", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "is not an ib-collect directory" in err[0]
+
+
+def test_a_collection_with_twins_gets_a_row_for_each_kind(tmp_path, capsys):
+    from harness.collect.cli import main as collect
+
+    out = tmp_path / "aug"
+    with pytest.raises(SystemExit) as e:
+        collect(["--suite", "smoke", "--route-ids", "0", "--out", str(out), "--horizon", "4",
+                 "--max-frames", "24", "--augment", "--quiet"])
+    assert e.value.code == 0
+    capsys.readouterr()
+    assert ro.main(["--data", str(out)]) == 0
+    rows = capsys.readouterr().out.strip().splitlines()[2:]
+    assert [r.split("|")[1].strip() for r in rows] == [str(out), f"{out} (recorded)",
+                                                      f"{out} (twins)"]
+    recorded, twins = (ro.measure(out, 30.0)[k] for k in ("recorded", "twins"))
+    assert recorded["over05"] == 0.0 and twins["over05"] > 0.9  # shifts are 0.5-2 m
