@@ -27,7 +27,7 @@ import time
 import traceback
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -43,6 +43,10 @@ from harness.runner.episode import failed_result as _failed
 from harness.runner.plan import gps_plan, world_plan
 from harness.world.state import ActorClass
 from metrics.records import EventKind, RouteResult, RouteStatus
+
+if TYPE_CHECKING:
+    from harness.sensors.rig import SensorRig
+    from harness.world.state import WorldState
 
 VEHICLE_CLASSES = (int(ActorClass.VEHICLE), int(ActorClass.PARKED), int(ActorClass.BICYCLE))
 """Actor classes recorded as vehicles (boxes of the vehicle class, futures)."""
@@ -173,8 +177,8 @@ class _Recorder:
                           else None)
 
     # ------------------------------------------------------------------ frames
-    def _record(self, target_world: np.ndarray, command: int, state, index: int,
-                rig=None) -> FrameSample:
+    def _record(self, target_world: np.ndarray, command: int, state: WorldState, index: int,
+                rig: SensorRig | None = None) -> FrameSample:
         """One sample of ``state`` (the world's, or a twin's with ``rig`` its rig)."""
         from harness.sensors.privileged import POINTPILLARS_BEV, HazardKind, privileged_view
         from harness.sensors.projection import sensor_to_ego
