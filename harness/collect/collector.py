@@ -165,7 +165,7 @@ class _Recorder:
                                    seed) if self.s.augment is not None else None)
         self.specs = parse_sensor_specs(list(self.s.sensors))
         self.buffer = FutureBuffer(self.s.horizon, recover_m=(
-            self.s.augment.recover_m if self.s.augment is not None else 15.0))
+            self.s.augment or AugmentConfig()).recover_m)
         self.writer = RouteWriter(Path(self.s.out_dir), r.route_id, self.s.frames_per_shard,
                                   self.s.jpeg_quality)
         self.frames = 0

@@ -73,7 +73,7 @@ class Perturber:
         self.rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, RECOVERY_SEED])
         self.next_start = config.first_s
         self.start = self.end = self.peak = 0.0
-        self.active = self.fresh = False
+        self.active = False
         self.count = 0
         self.t = self.hold = 0.0
 
@@ -81,12 +81,11 @@ class Perturber:
         """Advance to game time ``t`` (s) with the ego at ``speed`` (m/s); True while a
         perturbation is active. Call once per tick, in time order, before :meth:`steer`."""
         c = self.config
-        self.fresh = False
         if self.active and t >= self.end:
             self.active = False
             self.next_start = self.end + float(self.rng.uniform(0.5, 1.5)) * c.every_s
         if not self.active and t >= self.next_start and speed >= c.min_speed:
-            self.active, self.fresh = True, True
+            self.active = True
             self.start = t
             self.end = t + float(self.rng.uniform(*c.duration_s))
             self.peak = float(self.rng.uniform(*c.peak_steer)) * float(self.rng.choice((-1, 1)))
@@ -105,7 +104,7 @@ class Perturber:
         """
         if not self.active:
             return float(steer)
-        if self.fresh:
+        if self.t == self.start:  # the perturbation's first tick
             self.hold = float(steer)
         u = (self.t - self.start) / (self.end - self.start)
         offset = self.peak * (1.0 - abs(2.0 * u - 1.0))
