@@ -46,7 +46,13 @@ import torch
 from agents.api import AutonomousAgent, Track, VehicleControl
 
 from . import checkpoint as ckpt
-from .controller import CollisionAwareController, ControllerDebug, PlanForControl
+from .controller import (
+    CollisionAwareController,
+    ControllerConfig,
+    ControllerDebug,
+    PlanForControl,
+    controller_config,
+)
 from .dataset import camera_projections
 from .navigation import RouteNavigator, behavior, compass_to_yaw, to_ego
 from .records import InteractionNetInput
@@ -92,15 +98,19 @@ class AgentSettings:
             planning and the controller; they replace the checkpoint's ``det_min_score``.
         threads: torch threads of the agent's process (``torch.set_num_threads``); 1, so
             that ``ib-eval --workers N`` on N cores does not oversubscribe them.
+        controller: the collision-aware controller's parameters; the JSON key
+            ``controller`` is an object of numeric ``ControllerConfig`` fields to replace,
+            e.g. ``{"approach_decel": 2.0}``.
     """
 
     checkpoint: Path = DEFAULT_CHECKPOINT
     model_every: int = 2
     det_min_score: tuple[float, float] = DEFAULT_DET_MIN_SCORE
     threads: int = 1
+    controller: ControllerConfig = ControllerConfig()
 
 
-_KEYS = ("checkpoint", "model_every", "det_min_score", "threads")
+_KEYS = ("checkpoint", "model_every", "det_min_score", "threads", "controller")
 
 
 def _resolve_config(path_to_conf_file: str | None,
@@ -131,10 +141,18 @@ def _resolve_config(path_to_conf_file: str | None,
             or not all(isinstance(f, (int, float)) and 0 <= f <= 1 for f in floors)):
         raise ckpt.CheckpointError(f"agent config {path}: det_min_score must be a score in "
                                    "[0, 1] or a [vehicle, pedestrian] pair of them")
+    fields = conf.get("controller", {})
+    if not isinstance(fields, dict):
+        raise ckpt.CheckpointError(f"agent config {path}: controller must be an object of "
+                                   "ControllerConfig fields")
+    try:
+        controller = controller_config(fields)
+    except ValueError as e:
+        raise ckpt.CheckpointError(f"agent config {path}: controller: {e}") from None
     raw = Path(conf.get("checkpoint", default))
     return AgentSettings(checkpoint=raw if raw.is_absolute() else path.parent / raw,
                          model_every=every, det_min_score=(float(floors[0]), float(floors[1])),
-                         threads=threads)
+                         threads=threads, controller=controller)
 
 
 class InteractionNetAgent(AutonomousAgent):
@@ -168,7 +186,7 @@ class InteractionNetAgent(AutonomousAgent):
         self.model.config = dataclasses.replace(self.model.config,
                                                 det_min_score=self.settings.det_min_score)
         self.config = self.model.config
-        self.controller = CollisionAwareController()
+        self.controller = CollisionAwareController(self.settings.controller)
         self._specs = self.sensors()
         self.projections = camera_projections(self._specs, self.config.image_hw)
         self._rgb_ids = [s["id"] for s in self._specs if s["type"] == "sensor.camera.rgb"]

@@ -5,6 +5,10 @@
    each trajectory (separating-axis test). A likely collision forces a stop. As in LAV's
    ``plan_collide``, vehicles starting more than 2 m behind the ego are skipped (a rear-end is
    theirs to avoid) and static vehicles get a smaller safety margin.
+   With ``approach_decel > 0`` (an option, off by default) a predicted vehicle collision
+   forces a stop only when it is close: the desired speed is capped at the speed from which
+   the ego stops at ``approach_decel`` before the last clear waypoint, and the ego brakes
+   when it is faster than that cap or the cap falls below ``brake_speed``.
 2. A confident stop from the traffic-light / stop-sign head forces a stop, and so does a
    detected pedestrian in the planned path (a static box: one frame shows no walking speed).
 3. Otherwise two windowed PIDs: lateral on the angle to a preview point, the waypoint of
@@ -61,6 +65,14 @@ class ControllerConfig:
         check_pedestrians: also stop for detected pedestrians, as static boxes inflated by
             ``margin_pedestrian`` (m), in the planned path [ours: the paper forecasts vehicles
             only, and a single frame gives no pedestrian velocity].
+        approach_decel: 0 (default): a predicted vehicle collision anywhere in the checked
+            horizon forces a stop [paper, LAV]. Above 0 (m/s^2): it caps the desired speed at
+            ``sqrt(2 approach_decel room)`` instead, ``room`` being the path length to the
+            last waypoint before the hit less ``approach_buffer``; the ego brakes when the
+            cap is below ``brake_speed`` or its speed exceeds the cap by more than
+            ``approach_tolerance`` (m/s) [ours: so that it closes up to a queue].
+        approach_buffer: m kept free before the last clear waypoint [ours].
+        approach_tolerance: m/s over the cap before it brakes [ours].
     """
 
     turn: PIDGains = LAV_TURN
@@ -84,6 +96,15 @@ class ControllerConfig:
     collision_steps: int = 20
     check_pedestrians: bool = True
     margin_pedestrian: float = 0.5
+    approach_decel: float = 0.0
+    approach_buffer: float = 2.0
+    approach_tolerance: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in ("approach_decel", "approach_buffer", "approach_tolerance"):
+            if not float(getattr(self, name)) >= 0.0:
+                raise ValueError(f"ControllerConfig.{name} must be >= 0; got "
+                                 f"{getattr(self, name)!r}")
 
 
 def config_overrides(items: list[str]) -> dict[str, object]:
@@ -103,6 +124,36 @@ def config_overrides(items: list[str]) -> dict[str, object]:
         except json.JSONDecodeError:
             raise ValueError(f"{item}: the value must be a JSON number or list") from None
     return out
+
+
+def controller_config(fields: dict[str, object]) -> ControllerConfig:
+    """A ControllerConfig with the numeric / boolean ``fields`` replaced (from JSON).
+
+    Only fields whose default is a number or a bool can be set this way (not the PID gains
+    or the per-command tuples), and each value must have the default's type (an int is
+    accepted for a float).
+
+    Raises:
+        ValueError: an unknown field, a value of the wrong type or out of range (one line).
+    """
+    base = ControllerConfig()
+    out: dict[str, object] = {}
+    for key, value in fields.items():
+        default = getattr(base, key, None)
+        if key not in {f.name for f in dataclasses.fields(ControllerConfig)} or not isinstance(
+                default, (bool, int, float)):
+            raise ValueError(f"ControllerConfig has no numeric field {key!r}")
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(default, int):
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        else:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not ok:
+            kind = {bool: "a bool", int: "an int"}.get(type(default), "a number")
+            raise ValueError(f"ControllerConfig.{key} must be {kind}; got {value!r}")
+        out[key] = float(value) if isinstance(default, float) else value
+    return dataclasses.replace(base, **out)
 
 
 class StopReason(enum.Enum):
@@ -129,6 +180,8 @@ class ControllerDebug:
         collision_step: waypoint index of that collision, or -1.
         pedestrian_step: first waypoint whose ego box meets a detected pedestrian, or -1.
         stop_reason: why it braked.
+        speed_cap: m/s the approach rule allows before the predicted collision (inf when
+            there is none or ``approach_decel`` is 0).
     """
 
     desired_speed: float
@@ -140,6 +193,7 @@ class ControllerDebug:
     collision_step: int
     pedestrian_step: int
     stop_reason: StopReason
+    speed_cap: float = math.inf
 
 
 def _headings(path: np.ndarray, yaw0: np.ndarray, min_step: float) -> np.ndarray:
@@ -297,6 +351,17 @@ class CollisionAwareController:
         steps = np.flatnonzero(hit.any(axis=0))
         return int(steps[0]) if len(steps) else -1
 
+    def approach_cap(self, plan: np.ndarray, hit_step: int) -> float:
+        """m/s from which the ego stops at ``approach_decel`` with ``approach_buffer`` m to
+        spare before waypoint ``hit_step - 1`` (the last clear one; the ego itself for 0),
+        along the plan ``(T, 2)``; inf without a hit or with the rule off."""
+        cfg = self.config
+        if hit_step < 0 or cfg.approach_decel <= 0:
+            return math.inf
+        path = np.concatenate([np.zeros((1, 2)), plan[:hit_step]], axis=0)  # to the last clear
+        room = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) - cfg.approach_buffer
+        return math.sqrt(2.0 * cfg.approach_decel * max(room, 0.0))
+
     def preview_point(self, plan: np.ndarray, command: int) -> tuple[int, float]:
         """(waypoint index, curvature) of the preview point: max curvature, else LAV's."""
         cfg = self.config
@@ -325,10 +390,13 @@ class CollisionAwareController:
         steer = float(np.clip(self.turn.step(angle), -1.0, 1.0))
         other, hit_step = self.check_collision(inp)
         ped_step = self.check_pedestrians(inp) if cfg.check_pedestrians else -1
+        cap = self.approach_cap(inp.plan, hit_step)
+        desired = min(desired, cap)
         reason = StopReason.NONE
         if inp.stop_probability >= cfg.stop_threshold:
             reason = StopReason.TRAFFIC
-        elif other >= 0:
+        elif other >= 0 and (cfg.approach_decel <= 0 or cap < cfg.brake_speed
+                             or speed > cap + cfg.approach_tolerance):
             reason = StopReason.COLLISION
         elif ped_step >= 0:
             reason = StopReason.PEDESTRIAN
@@ -351,5 +419,6 @@ class CollisionAwareController:
             collision_step=hit_step,
             pedestrian_step=ped_step,
             stop_reason=reason,
+            speed_cap=cap,
         )
         return control, debug

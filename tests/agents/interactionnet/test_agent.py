@@ -17,6 +17,7 @@ from agents.interactionnet.agent import (
     _to_world,
 )
 from agents.interactionnet.config import with_sweeps
+from agents.interactionnet.controller import ControllerConfig
 from agents.interactionnet.model import InteractionNet
 from agents.interactionnet.navigation import compass_to_yaw, to_ego
 from harness.world.control import validate_control
@@ -55,7 +56,7 @@ def test_missing_or_corrupt_checkpoint_is_a_clear_error(tmp_path):
     with pytest.raises(ckpt.CheckpointError, match="missing.pt does not exist"):
         InteractionNetAgent().setup(str(conf))
     conf.write_text(json.dumps({"routes": [], "checkpoint": "missing.pt"}))
-    with pytest.raises(ckpt.CheckpointError, match=r"threads; got \[.routes.\]"):
+    with pytest.raises(ckpt.CheckpointError, match=r"controller; got \[.routes.\]"):
         InteractionNetAgent.validate_setup(str(conf))
 
 
@@ -64,6 +65,9 @@ def test_missing_or_corrupt_checkpoint_is_a_clear_error(tmp_path):
     ({"threads": 1.5}, "threads must be an int >= 1"),
     ({"det_min_score": [0.4]}, "det_min_score must be"),
     ({"det_min_score": 1.5}, "det_min_score must be"),
+    ({"controller": [1]}, "controller must be an object"),
+    ({"controller": {"approach_decel": -2.0}}, "controller: ControllerConfig.approach_decel"),
+    ({"controller": {"margin": 1.0}}, "controller: ControllerConfig has no numeric field"),
 ])
 def test_agent_config_values_are_checked(tmp_path, conf, words):
     path = tmp_path / "agent.json"
@@ -97,9 +101,14 @@ def test_agent_config_sets_floors_and_threads(tiny, tmp_path):
     agent = InteractionNetAgent()
     agent.setup(str(path))
     assert agent.config.det_min_score == (0.25, 0.25) and torch.get_num_threads() == 1
+    assert agent.controller.config == ControllerConfig()
     agent = InteractionNetAgent()
     agent.setup(str(model))  # a bare checkpoint: the defaults
     assert agent.config.det_min_score == DEFAULT_DET_MIN_SCORE
+    path.write_text(json.dumps({"checkpoint": "m.pt", "controller": {"approach_decel": 2}}))
+    agent = InteractionNetAgent()
+    agent.setup(str(path))
+    assert agent.controller.config == ControllerConfig(approach_decel=2.0)
 
 
 _FORK_AFTER_VALIDATE = """

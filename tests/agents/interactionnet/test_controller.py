@@ -183,3 +183,62 @@ def test_a_pedestrian_in_the_path_stops_and_one_on_the_kerb_does_not():
     assert debug.stop_reason is StopReason.NONE and debug.pedestrian_step == -1
     off = CollisionAwareController(ControllerConfig(check_pedestrians=False))
     assert off.step(ahead, 3.0, 3)[1].stop_reason is StopReason.NONE
+
+
+APPROACH = ControllerConfig(approach_decel=2.0)  # buffer 2 m, tolerance 0.5 m/s
+
+
+@pytest.mark.parametrize("ahead, speed, command, cap, reason", [
+    # Boxes 4.9 + 0.4 and 4.5 + 0.4 long meet at a centre distance under 5.1 m.
+    # 30 m ahead: first hit at x = 26 (index 12), last clear waypoint x = 24, room 22 m.
+    (30.0, 3.0, 0, math.sqrt(2 * 2.0 * 22.0), StopReason.NONE),
+    (30.0, 10.0, 0, math.sqrt(2 * 2.0 * 22.0), StopReason.COLLISION),  # too fast: brake
+    # 15 m ahead: first hit at x = 10 (index 4), last clear x = 8, room 6 m: the cap (4.90
+    # m/s) is below the plan's 6.4 m/s and above the ego's 4 m/s, so it drives at the cap.
+    (15.0, 4.0, 0, math.sqrt(2 * 2.0 * 6.0), StopReason.NONE),
+    # 6 m ahead: the first waypoint already hits, no room: stop.
+    (6.0, 0.0, 0, 0.0, StopReason.COLLISION),
+])
+def test_approach_caps_the_speed_before_a_standing_car(ahead, speed, command, cap, reason):
+    parked = np.tile([[ahead, 0.0]], (T, 1))
+    plan = _plan([parked], [(ahead, 0.0, 0.0)])
+    control, debug = CollisionAwareController(APPROACH).step(plan, speed, command)
+    assert debug.collision_with == 0 and debug.speed_cap == pytest.approx(cap)
+    assert debug.stop_reason is reason
+    assert debug.desired_speed == pytest.approx(min(2.0 * HZ * 0.8, cap))
+    if reason is StopReason.NONE:
+        assert control.brake == 0.0 and control.throttle > 0.0
+    else:
+        assert control.brake == 1.0 and control.throttle == 0.0
+    # The paper's rule (the default) stops for every one of them.
+    _, paper = CollisionAwareController().step(plan, speed, command)
+    assert paper.stop_reason is StopReason.COLLISION and math.isinf(paper.speed_cap)
+
+
+def test_approach_closes_up_to_a_standing_car_and_stops_short_of_it():
+    # Drive the controller's speed against a car standing 40 m ahead with a simple
+    # kinematic ego: it must close up and stop between the buffer and the car.
+    ctrl, x, v, dt = CollisionAwareController(APPROACH), 0.0, 0.0, 0.05
+    brake = 8.0  # m/s^2 at brake = 1 (harness EgoParams.max_brake_decel)
+    for _ in range(int(40 / dt)):
+        car = 40.0 - x
+        plan = _plan([np.tile([[car, 0.0]], (T, 1))], [(car, 0.0, 0.0)])
+        control, _ = ctrl.step(plan, v, 0)
+        v = max(0.0, v + (4.0 * control.throttle - brake * control.brake) * dt)
+        x += v * dt
+    gap = 40.0 - x - (4.9 + 4.5) / 2  # bumper to bumper, m
+    assert v == 0.0 and 0.4 < gap < 0.4 + 2.0 + 2 * 2.0  # margins < gap < margins + buffer + step
+
+
+def test_controller_config_checks_its_approach_fields():
+    from agents.interactionnet.controller import controller_config
+
+    assert controller_config({"approach_decel": 2}).approach_decel == 2.0
+    assert controller_config({"collision_steps": 12}).collision_steps == 12
+    for fields, words in [({"approach_decel": -1.0}, "must be >= 0"),
+                          ({"collision_steps": 1.5}, "must be an int"),
+                          ({"check_pedestrians": 1}, "must be a bool"),
+                          ({"turn": 1.0}, "no numeric field 'turn'"),
+                          ({"nope": 1.0}, "no numeric field 'nope'")]:
+        with pytest.raises(ValueError, match=words):
+            controller_config(fields)
