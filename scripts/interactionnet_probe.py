@@ -6,7 +6,8 @@
 Runs ``InteractionNetAgent`` (the shipped checkpoint, or ``--checkpoint``) in the loop
 ``ib-eval`` uses, for ``--game-s`` simulated seconds, and samples the controller once per
 game second: the ego speed, the plan's desired speed, the stop reason (none, plan, stop
-head, collision, pedestrian) and, for a stop, which detection caused it. ``--set
+head, collision, pedestrian), for a stop which detection caused it, and with the approach
+rule (``--set approach_decel=2``) the speed cap of a predicted hit (``cap``). ``--set
 FIELD=NUMBER ...`` replaces fields of the controller's ``ControllerConfig`` for the run.
 Each sample also has the ego's signed distance from the route's plan (``off``, m, left of
 the direction of travel positive) and that of the planned waypoint farthest from it
@@ -97,7 +98,8 @@ def nearest_truth(objects, ego_xy_yaw: tuple[float, float, float], xy) -> list |
 
 def summarise_causes(samples: list[dict]) -> str | None:
     """One line on the collision stops' causes against the truth (None without any)."""
-    stops = [s for s in samples if "cause_truth" in s]
+    # a hit only caps the speed under the approach rule: count the samples that stopped
+    stops = [s for s in samples if "cause_truth" in s and s["stop"] == "collision"]
     if not stops:
         return None
     hits = [s["cause_truth"] for s in stops if s["cause_truth"] is not None
@@ -136,6 +138,8 @@ class ProbeAgent(InteractionNetAgent):
                    "desired": round(d.desired_speed, 2), "stop": d.stop_reason.value,
                    "pose": [float(v) for v in pose],
                    "plan_w": np.asarray(self.plan, dtype=float).tolist()}
+            if d.speed_cap != float("inf"):  # approach rule: a hit ahead caps the speed
+                row["cap"] = round(d.speed_cap, 2)
             if d.collision_with >= 0:
                 row["vehicle_xy_yaw"] = [round(float(v), 1) for v in
                                          plan.others_pose[d.collision_with][:3]]

@@ -20,6 +20,8 @@ future on the grid). Each frame falls in one class:
 
 This tells a genuine queue from a false forecast, which a closed-loop probe without ground
 truth cannot. ``--set`` replaces ``ControllerConfig`` fields, as the probe's does. The
+audit classifies the check's hits: with ``approach_decel > 0`` a hit brakes only when it is
+close (which depends on the ego's speed in closed loop), and the audit does not model that. The
 frames are the expert's, so the situations are the expert's, not the
 agent's: a lower bound on what the agent meets when it drives itself.
 """

@@ -76,13 +76,19 @@ def test_nearest_truth_and_the_summary_of_causes():
                             cls=np.zeros(0, int))
     assert probe.nearest_truth(empty, ego, (1.0, 0.0)) is None
 
-    samples = [{"t": 0.0}, {"t": 1.0, "cause_truth": [40.0, 0.4, 0.0, 0.0, "vehicle", 0.5]},
-               {"t": 2.0, "cause_truth": [30.0, 0.0, 0.0, 2.0, "parked", 1.5]},
-               {"t": 3.0, "cause_truth": [12.0, 0.0, 0.0, 0.2, "vehicle", 4.0]},  # too far off
-               {"t": 4.0, "cause_truth": None}]
+    stop = {"stop": "collision"}
+    samples = [{"t": 0.0, "stop": "none"},
+               {"t": 1.0, "cause_truth": [40.0, 0.4, 0.0, 0.0, "vehicle", 0.5], **stop},
+               {"t": 2.0, "cause_truth": [30.0, 0.0, 0.0, 2.0, "parked", 1.5], **stop},
+               # a hit that only capped the speed (approach rule) is no stop
+               {"t": 2.5, "cause_truth": [20.0, 0.0, 0.0, 0.0, "vehicle", 0.1], "stop": "none",
+                "cap": 5.0},
+               {"t": 3.0, "cause_truth": [12.0, 0.0, 0.0, 0.2, "vehicle", 4.0], **stop},  # far
+               {"t": 4.0, "cause_truth": None, **stop}]
     assert probe.summarise_causes(samples) == (
         "collision stops 4: the cause is within 1.5 m of a true actor in 2 "
         "{'vehicle': 1, 'parked': 1}; their true speed: median 1.0 m/s, under 0.5 m/s in 1; "
         "median 35.0 m ahead (range 30.0-40.0)")
     assert probe.summarise_causes(samples[:1]) is None
-    assert probe.summarise_causes(samples[3:]).endswith("no cause within 1.5 m of a true actor")
+    assert probe.summarise_causes(samples[2:4]).startswith("collision stops 1:")
+    assert probe.summarise_causes(samples[4:]).endswith("no cause within 1.5 m of a true actor")
