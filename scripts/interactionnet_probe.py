@@ -45,6 +45,7 @@ import numpy as np  # noqa: E402
 
 from agents.api import Track  # noqa: E402
 from agents.interactionnet.agent import InteractionNetAgent, _to_ego  # noqa: E402
+from agents.interactionnet.config import Behavior  # noqa: E402
 from agents.interactionnet.controller import (  # noqa: E402
     CollisionAwareController,
     ControllerConfig,
@@ -136,6 +137,7 @@ class ProbeAgent(InteractionNetAgent):
             pose, _ = self._pose(input_data)
             row = {"t": round(timestamp, 2), "speed": round(speed, 2),
                    "desired": round(d.desired_speed, 2), "stop": d.stop_reason.value,
+                   "cmd": Behavior(self.command).name.lower(),
                    "pose": [float(v) for v in pose],
                    "plan_w": np.asarray(self.plan, dtype=float).tolist()}
             if d.speed_cap != float("inf"):  # approach rule: a hit ahead caps the speed

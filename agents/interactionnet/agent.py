@@ -161,6 +161,7 @@ class InteractionNetAgent(AutonomousAgent):
     Attributes:
         model: the network (eval mode). config: its config.
         last_debug: the controller's last :class:`ControllerDebug`.
+        command: the behaviour index (:class:`~.config.Behavior`) of the last tick, or -1.
         model_ms: wall time of each model run, ms (for the inference benchmark).
         default_checkpoint: used when ``--agent-config`` names none (class attribute).
     """
@@ -195,6 +196,7 @@ class InteractionNetAgent(AutonomousAgent):
         self.ticks = 0
         self.model_ms: list[float] = []
         self.last_debug: ControllerDebug | None = None
+        self.command = -1
         self._kept: dict[str, Any] | None = None
         self._image_frame = -1
         self.sweeps = SweepBuffer(self.config.lidar_sweeps, self.config.sweep_gap_s)
@@ -308,7 +310,7 @@ class InteractionNetAgent(AutonomousAgent):
         if self.navigator is None:
             raise RuntimeError("set_global_plan was not called before run_step")
         target_w, road_option = self.navigator.step(pose[:2])
-        command = int(behavior(road_option))
+        command = self.command = int(behavior(road_option))
         if self.config.lidar_sweeps > 1:  # keep each new sweep for the later time slices
             lidar_frame = int(input_data[self._lidar["id"]][0])
             if self.sweeps.is_new(lidar_frame):  # the rig repeats a sweep between rotations
