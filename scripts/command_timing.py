@@ -1,6 +1,7 @@
 """Where the navigator shows a turn's command, against where the turn is.
 
-    .venv/bin/python scripts/command_timing.py --suite town05-short-like [--max-routes N]
+    .venv/bin/python scripts/command_timing.py --suite town05-short-like [--max-routes N] \
+        [--hold-turns]
 
 For each route the dense route is planned as the runner plans it (``TownMap.plan_route`` on
 the suite's keypoints) and downsampled by the leaderboard rule (``agents.api.downsample_route``,
@@ -94,7 +95,11 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--suite", default="town05-short-like")
     p.add_argument("--max-routes", type=int, default=0, help="only the first N routes (0: all)")
+    p.add_argument("--hold-turns", action="store_true", help="the navigator's hold_turns rule")
     args = p.parse_args(argv)
+    from agents.interactionnet.navigation import NavigatorConfig
+
+    nav_config = NavigatorConfig(hold_turns=args.hold_turns)
     try:
         suite = load_suite(args.suite)
     except SuiteError as e:  # one line at the edge: an unknown suite name or a bad file
@@ -105,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     for k, route in enumerate(routes):
         dense = get_town(route.town).plan_route(route.keypoints)
         keep = downsample_route(world_plan(dense), AutonomousAgent.PLAN_SAMPLE_M)
-        for t in turn_timings(dense.points, dense.commands, keep):
+        for t in turn_timings(dense.points, dense.commands, keep, nav_config):
             shown = ("never" if math.isnan(t.shown_from_m)
                      else f"{t.shown_from_m:.0f}-{t.shown_to_m:.0f} m")
             print(f"route {k:>3} {route.town:<7} {t.kind:<5} turn {t.start_m:>6.0f}-"
@@ -115,9 +120,11 @@ def main(argv: list[str] | None = None) -> int:
             if not math.isnan(t.shown_to_m) and not t.shown_inside]
     never = sum(math.isnan(t.shown_from_m) for t in turns)
     median = f"{np.median(gaps):.1f} m" if gaps else "-"
-    print(f"{args.suite}: {len(turns)} turns on {len(routes)} routes; the command is shown inside "
-          f"the turn on {sum(t.shown_inside for t in turns)}, never on {never}; median gap from "
-          f"its last showing to the turn's start {median}")
+    rule = "hold_turns" if args.hold_turns else "default"
+    inside = sum(t.shown_inside for t in turns)
+    print(f"{args.suite} ({rule} rule): {len(turns)} turns on {len(routes)} routes; the command "
+          f"is shown inside the turn on {inside}, never on {never}; median gap from its last "
+          f"showing to the turn's start {median}")
     return 0
 
 

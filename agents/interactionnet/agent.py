@@ -54,7 +54,7 @@ from .controller import (
     controller_config,
 )
 from .dataset import camera_projections
-from .navigation import RouteNavigator, behavior, compass_to_yaw, to_ego
+from .navigation import NavigatorConfig, RouteNavigator, behavior, compass_to_yaw, to_ego
 from .records import InteractionNetInput
 from .sweeps import SweepBuffer, stack_sweeps
 
@@ -155,6 +155,21 @@ def _resolve_config(path_to_conf_file: str | None,
                          threads=threads, controller=controller)
 
 
+def navigator_config(checkpoint: dict[str, Any]) -> NavigatorConfig:
+    """The command rule of the data the checkpoint was trained on (its manifest summary's
+    ``navigator``; none: the default rule), so that the agent drives with its labels' rule.
+
+    Raises:
+        CheckpointError: a ``navigator`` entry with fields NavigatorConfig does not have.
+    """
+    fields = (checkpoint.get("manifest") or {}).get("navigator") or {}
+    try:
+        return NavigatorConfig(**fields)
+    except TypeError:
+        raise ckpt.CheckpointError(f"checkpoint data manifest: unknown navigator settings "
+                                   f"{sorted(fields)}") from None
+
+
 class InteractionNetAgent(AutonomousAgent):
     """InteractionNet on the SENSORS track (see the module docstring).
 
@@ -188,6 +203,7 @@ class InteractionNetAgent(AutonomousAgent):
                                                 det_min_score=self.settings.det_min_score)
         self.config = self.model.config
         self.controller = CollisionAwareController(self.settings.controller)
+        self.navigator_config = navigator_config(self.checkpoint)
         self._specs = self.sensors()
         self.projections = camera_projections(self._specs, self.config.image_hw)
         self._rgb_ids = [s["id"] for s in self._specs if s["type"] == "sensor.camera.rgb"]
@@ -220,7 +236,7 @@ class InteractionNetAgent(AutonomousAgent):
         pts = np.array([gnss_to_world(g["lat"], g["lon"], g.get("z", 0.0))[:2]
                         for g, _ in self._global_plan])
         cmds = np.array([int(c) for _, c in self._global_plan])
-        self.navigator = RouteNavigator(pts, cmds)
+        self.navigator = RouteNavigator(pts, cmds, self.navigator_config)
 
     # ------------------------------------------------------------------ inputs
     def _pose(self, input_data) -> tuple[np.ndarray, float]:

@@ -171,7 +171,7 @@ class ControllerDebug:
     """What the controller decided on one tick.
 
     Attributes:
-        desired_speed: m/s from the plan.
+        desired_speed: m/s from the plan, capped by the approach rule (``speed_cap``).
         aim_index: waypoint used as preview point.
         aim_point: (2,) ego-frame preview point, m.
         curvature: curvature at the preview point, 1/m (0 for the fallback).

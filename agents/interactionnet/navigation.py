@@ -29,10 +29,21 @@ class NavigatorConfig:
     Attributes:
         reach_m: a route point within this distance counts as reached (LAV 20 m).
         window_m: look at most this far along the route for reached points (LAV 75 m).
+        hold_turns: False (default, what the shipped checkpoints were trained with): the
+            command is the target's, so a junction's command (LEFT / RIGHT / STRAIGHT) ends
+            when the junction's first point is reached, ``reach_m`` before the junction.
+            True [ours]: the command is also the junction's while the ego is on the segment
+            that leads into the junction's first point or on the junction's own segment
+            (by its projection on the sparse route); the target is unchanged.
     """
 
     reach_m: float = 20.0
     window_m: float = 75.0
+    hold_turns: bool = False
+
+
+JUNCTION_OPTIONS = (1, 2, 3)
+"""CARLA ``RoadOption`` LEFT, RIGHT, STRAIGHT: the options of a junction's lane points."""
 
 
 class RouteNavigator:
@@ -70,7 +81,29 @@ class RouteNavigator:
                 farthest, to_pop = dist, i
         self.first = min(self.first + to_pop, n - 2)
         target = self.first + 1
-        return self.points[target].copy(), int(self.commands[target])
+        command = int(self.commands[target])
+        if self.config.hold_turns:
+            j = self._segment(pos)
+            if int(self.commands[j]) in JUNCTION_OPTIONS:  # inside the junction
+                command = int(self.commands[j])
+            elif j + 1 < n and int(self.commands[j + 1]) in JUNCTION_OPTIONS:  # leading into it
+                command = int(self.commands[j + 1])
+        return self.points[target].copy(), command
+
+    def _segment(self, pos: np.ndarray) -> int:
+        """Index of the first point of the sparse segment nearest to ``pos``, searched from the
+        segment before the current first point to the one after the target."""
+        lo = max(self.first - 1, 0)
+        hi = min(self.first + 2, self.points.shape[0] - 1)  # last segment start + 1
+        best, best_d = lo, math.inf
+        for j in range(lo, hi):
+            a, b = self.points[j], self.points[j + 1]
+            ab = b - a
+            t = float(np.clip(np.dot(pos - a, ab) / max(float(np.dot(ab, ab)), 1e-9), 0.0, 1.0))
+            d = float(np.linalg.norm(a + t * ab - pos))
+            if d < best_d - 1e-9:
+                best, best_d = j, d
+        return best
 
 
 def behavior(road_option: int) -> Behavior:

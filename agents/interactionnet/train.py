@@ -207,7 +207,8 @@ def train(config: InteractionNetConfig, data: Path, out: Path, settings: TrainSe
     val_loader = make(val_set, False) if val_set is not None else None
     model = InteractionNet(config)
     manifest = {k: full.manifest.get(k) for k in ("suite", "agent", "frames_per_second",
-                                                 "horizon", "code_version", "counts")}
+                                                 "horizon", "code_version", "counts",
+                                                 "perturb", "augment", "navigator")}
     manifest.update(data_dir=str(data), train_routes=train_ids, val_routes=val_ids)
     payload: dict = {"config": ckpt.config_to_dict(config), "manifest": manifest,
                      "train": {**{k: getattr(settings, k) for k in ("batch_size", "lr",

@@ -103,6 +103,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="give some frames a twin rendered with the ego shifted sideways and "
                         "turned, whose future rejoins the expert's path (harness/collect/"
                         "augment.py)")
+    p.add_argument("--hold-turns", action="store_true",
+                   help="label frames with the navigator's hold_turns rule: a junction's "
+                        "command also on the segment into it and inside it "
+                        "(agents/interactionnet/navigation.py); a model trained on it must "
+                        "drive with the same rule")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -159,12 +164,13 @@ def _prepare(argv: list[str] | None):
     settings = CollectSettings(out_dir=str(out.resolve()), frames_per_second=args.frames_per_second,
                                horizon=args.horizon, frames_per_shard=args.frames_per_shard,
                                jpeg_quality=args.jpeg_quality, max_frames=args.max_frames,
-                               perturb=perturb, augment=augment)
+                               perturb=perturb, augment=augment, hold_turns=args.hold_turns)
     manifest = new_manifest(suite.name, agent_label(args.agent), args.frames_per_second,
                             args.horizon, 1.0 / world.dt, list(settings.sensors),
                             args.frames_per_shard, args.jpeg_quality,
                             None if perturb is None else _as_json(perturb),
-                            None if augment is None else _as_json(augment))
+                            None if augment is None else _as_json(augment),
+                            {"hold_turns": True} if args.hold_turns else None)
     if (out / "manifest.json").exists():
         try:
             old = read_manifest(out)

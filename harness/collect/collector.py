@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from agents.api import AutonomousAgent, Track, downsample_route
-from agents.interactionnet.navigation import RouteNavigator, to_ego
+from agents.interactionnet.navigation import NavigatorConfig, RouteNavigator, to_ego
 from harness.collect.augment import TWIN_INDEX_OFFSET, AugmentConfig, Augmenter
 from harness.collect.futures import FutureBuffer, Snapshot
 from harness.collect.perturb import PerturbConfig, Perturber
@@ -91,6 +91,8 @@ class CollectSettings:
             it to its end).
         perturb: steering perturbations for recovery data (None: the agent drives alone).
         augment: shifted twins of frames, recovery data without perturbing (None: none).
+        hold_turns: label the command with ``NavigatorConfig.hold_turns`` (False: the
+            target's command, as the shipped checkpoints were trained).
     """
 
     out_dir: str
@@ -102,6 +104,7 @@ class CollectSettings:
     max_frames: int | None = None
     perturb: PerturbConfig | None = None
     augment: AugmentConfig | None = None
+    hold_turns: bool = False
 
 
 def ticks_per_frame(frames_per_second: float, dt: float) -> int:
@@ -158,7 +161,8 @@ class _Recorder:
         self.agent.set_global_plan(gps_plan(plan, _gps), plan)
         keep = downsample_route(plan, AutonomousAgent.PLAN_SAMPLE_M)
         self.nav = RouteNavigator(self.world.route.points[keep],
-                                  self.world.route.commands[keep])
+                                  self.world.route.commands[keep],
+                                  NavigatorConfig(hold_turns=self.s.hold_turns))
         self.rig = SensorRig(list(self.s.sensors), self.world.map, r.weather, r.daytime, seed)
         # Twins need their own rig: a rig renders a sensor once per sensor_tick slot.
         self.twin_rig = (SensorRig(list(self.s.sensors), self.world.map, r.weather, r.daytime,

@@ -53,11 +53,19 @@ def test_a_short_reach_shows_it_closer_and_none_never():
     assert math.isnan(hidden.shown_from_m) and not hidden.shown_inside
 
 
+def test_hold_turns_shows_it_through_the_turn():
+    from agents.interactionnet.navigation import NavigatorConfig
+
+    points, commands, keep = _route()
+    (turn,) = ct.turn_timings(points, commands, keep, NavigatorConfig(hold_turns=True))
+    assert (turn.shown_from_m, turn.shown_to_m, turn.shown_inside) == (30.0, 119.0, True)
+
+
 def test_cli_prints_turns_and_a_clear_error():
     run = subprocess.run([sys.executable, str(_PATH), "--suite", "smoke", "--max-routes", "1"],
                          capture_output=True, text=True, cwd=_ROOT, timeout=300)
     assert run.returncode == 0, run.stderr
-    assert run.stdout.splitlines()[-1].startswith("smoke: ")
+    assert run.stdout.splitlines()[-1].startswith("smoke (default rule): ")
     bad = subprocess.run([sys.executable, str(_PATH), "--suite", "nope"],
                          capture_output=True, text=True, cwd=_ROOT, timeout=300)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1

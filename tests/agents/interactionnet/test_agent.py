@@ -94,6 +94,23 @@ def test_each_ablation_agent_loads_its_own_shipped_checkpoint(tmp_path):
     resolve_agent("interactionnet-II").validate_setup(str(conf))
 
 
+def test_the_agent_drives_with_the_command_rule_of_its_training_data(tiny, tmp_path):
+    from agents.interactionnet.navigation import NavigatorConfig
+
+    agent = InteractionNetAgent()
+    agent.setup(str(_save_tiny(tiny, tmp_path / "plain.pt")))  # no manifest: the default
+    assert agent.navigator_config == NavigatorConfig()
+    for name, navigator in (("held.pt", {"hold_turns": True}), ("bad.pt", {"reach": 4})):
+        ckpt.save(tmp_path / name, {"config": ckpt.config_to_dict(tiny),
+                                    "model": InteractionNet(tiny).state_dict(),
+                                    "manifest": {"navigator": navigator}})
+    agent = InteractionNetAgent()
+    agent.setup(str(tmp_path / "held.pt"))
+    assert agent.navigator_config == NavigatorConfig(hold_turns=True)
+    with pytest.raises(ckpt.CheckpointError, match=r"unknown navigator settings \['reach'\]"):
+        InteractionNetAgent().setup(str(tmp_path / "bad.pt"))
+
+
 def test_agent_config_sets_floors_and_threads(tiny, tmp_path):
     model = _save_tiny(tiny, tmp_path / "m.pt")
     path = tmp_path / "agent.json"

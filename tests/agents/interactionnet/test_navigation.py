@@ -35,3 +35,23 @@ def test_frames_and_commands():
     assert math.isclose(compass_to_yaw(math.pi / 2), 0.0, abs_tol=1e-12)  # east = +x
     assert behavior(1) is Behavior.LEFT and behavior(4) is Behavior.FOLLOW
     assert behavior(-1) is Behavior.FOLLOW
+
+
+def test_hold_turns_keeps_a_junction_command_until_its_segment_is_left():
+    from agents.interactionnet.navigation import NavigatorConfig
+
+    # Follow to (100, 0), a left junction from there to (100, 20), follow after it.
+    pts = np.array([[0.0, 0], [50, 0], [100, 0], [100, 20], [100, 70]])
+    cmds = np.array([4, 4, 1, 4, 4])
+    where = [np.array(p, float) for p in ([10, 0], [60, 0], [90, 0], [100, 10], [100, 30])]
+    plain = RouteNavigator(pts, cmds)
+    held = RouteNavigator(pts, cmds, NavigatorConfig(hold_turns=True))
+    got_plain = [plain.step(p) for p in where]
+    got_held = [held.step(p) for p in where]
+    # The target is the same under both rules; only the command differs.
+    for (a, _), (b, _) in zip(got_plain, got_held):
+        assert a.tolist() == b.tolist()
+    # Plain: LEFT only while the junction's first point is the target (50-80 m here).
+    assert [c for _, c in got_plain] == [4, 1, 4, 4, 4]
+    # Held: also over the last 20 m before the junction and inside it, not after it.
+    assert [c for _, c in got_held] == [4, 1, 1, 1, 4]

@@ -41,6 +41,7 @@ def collected(tmp_path_factory):
 def test_manifest_index_and_shards(collected):
     m = read_manifest(collected)
     assert m["suite"] == "smoke" and m["agent"] == "expert" and m["horizon"] == 8
+    assert m["navigator"] is None  # the default command rule
     assert m["routes"]["0"]["status"] == "complete" and m["routes"]["0"]["truncated"]
     assert m["counts"]["frames"] == 12 and m["counts"]["routes"] == 1
     df = read_index(collected)
@@ -59,6 +60,20 @@ def test_rerun_resumes_without_recollecting(collected, capsys):
     assert e.value.code == 0 and "this run 0 frames" in out
     assert "1/1 routes of this run complete; the collection holds 1 routes" in out
     assert (collected / "index.csv").read_text() == before
+
+
+def test_hold_turns_is_a_recorded_resume_key(tmp_path, capsys):
+    out = tmp_path / "held"
+    args = ["--suite", "smoke", "--route-ids", "0", "--out", str(out), "--max-frames", "4",
+            "--horizon", "2", "--quiet"]
+    with pytest.raises(SystemExit) as e:
+        main([*args, "--hold-turns"])
+    assert e.value.code == 0 and read_manifest(out)["navigator"] == {"hold_turns": True}
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as e:
+        main(args)  # the labels' rule may not change within a collection
+    err = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and len(err) == 1 and "different navigator" in err[0]
 
 
 def test_changed_settings_refuse_to_resume(collected, capsys):
@@ -110,6 +125,7 @@ def test_train_each_stage_then_drive(collected, tmp_path):
     final = train(TINY, collected, tmp_path / "run", settings, quiet=True)
     raw = torch.load(final, weights_only=True)
     assert raw["manifest"]["suite"] == "smoke" and raw["manifest"]["counts"]["frames"] == 12
+    assert raw["manifest"]["navigator"] is None
     conf = tmp_path / "agent.json"
     conf.write_text(json.dumps({"checkpoint": str(final), "model_every": 1}))
     agent = InteractionNetAgent()
