@@ -46,8 +46,8 @@ import numpy as np  # noqa: E402
 from agents.api import Track  # noqa: E402
 from agents.interactionnet.agent import InteractionNetAgent, _to_ego  # noqa: E402
 from agents.interactionnet.config import Behavior  # noqa: E402
-from agents.interactionnet.controller import (  # noqa: E402
-    CollisionAwareController,
+from agents.interactionnet.controller import CollisionAwareController  # noqa: E402
+from agents.interactionnet.controller_config import (  # noqa: E402
     ControllerConfig,
     config_overrides,
 )

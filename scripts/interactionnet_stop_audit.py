@@ -65,12 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     """Run the audit and print the tally."""
     from agents.interactionnet.agent import DEFAULT_DET_MIN_SCORE
     from agents.interactionnet.checkpoint import load_model
-    from agents.interactionnet.controller import (
-        CollisionAwareController,
-        ControllerConfig,
-        PlanForControl,
-        config_overrides,
-    )
+    from agents.interactionnet.controller import CollisionAwareController, PlanForControl
+    from agents.interactionnet.controller_config import ControllerConfig, config_overrides
     from agents.interactionnet.dataset import InteractionNetDataset, collate
     from agents.interactionnet.model import InteractionNet
 

@@ -46,13 +46,8 @@ import torch
 from agents.api import AutonomousAgent, Track, VehicleControl
 
 from . import checkpoint as ckpt
-from .controller import (
-    CollisionAwareController,
-    ControllerConfig,
-    ControllerDebug,
-    PlanForControl,
-    controller_config,
-)
+from .controller import CollisionAwareController, ControllerDebug, PlanForControl
+from .controller_config import ControllerConfig, controller_config
 from .dataset import camera_projections
 from .navigation import NavigatorConfig, RouteNavigator, behavior, compass_to_yaw, to_ego
 from .records import InteractionNetInput

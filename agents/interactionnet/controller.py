@@ -21,139 +21,19 @@ Frames: ego frame x forward, y right (m); ``steer > 0`` steers right (CARLA).
 
 from __future__ import annotations
 
-import dataclasses
 import enum
-import json
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from agents.controllers import LAV_SPEED, LAV_TURN, PIDController, PIDGains
+from agents.controllers import PIDController
 from harness.world.control import VehicleControl
 
 from .config import DetClass
+from .controller_config import ControllerConfig
 from .heads import Detections
 from .records import InteractionNetOutput
-
-
-@dataclass(frozen=True)
-class ControllerConfig:
-    """Controller parameters (sources in brackets).
-
-    Attributes:
-        turn / speed: PID gains [LAV v2].
-        waypoint_hz: rate of the plan's waypoints [LAV: 4 Hz].
-        aim_index: per-command fallback preview waypoint, 0-based [LAV ``aim_point``].
-        curvature_window: (first, last) 0-based waypoint indices searched for the maximum
-            curvature [ours: 0.5 s to 2.5 s ahead at 4 Hz].
-        min_curvature: below this (1/m) the plan counts as straight [ours: 50 m radius].
-        min_step: plans whose steps are shorter (m) get the fallback aim [ours].
-        speed_ratio: per-command scale of the desired speed [LAV].
-        brake_speed: a desired speed below this (m/s) brakes [LAV: 0.2 m/step at 4 Hz].
-        clip_delta: the speed error is clipped to [0, clip_delta] m/s [LAV].
-        max_throttle: throttle cap [LAV].
-        max_speed: no throttle above this, m/s [LAV: 35 km/h].
-        stop_threshold: stop-head probability that forces a stop [ours: "high confidence"].
-        ego_size: ego box length, width (m) [CARLA Lincoln MKZ, approximate].
-        margin_moving / margin_static: box inflation per side (m) for moving / static others
-            [ours; LAV's point thresholds are 2.5 m / 1.0 m].
-        static_speed: mean speed (m/s) below which a prediction is static [LAV brake_speed].
-        behind_skip: others starting more than this far behind the ego are ignored (m) [LAV].
-        collision_steps: only the first N waypoints of the plan and the predictions are
-            checked against each other (N / waypoint_hz seconds ahead) [ours].
-        check_pedestrians: also stop for detected pedestrians, as static boxes inflated by
-            ``margin_pedestrian`` (m), in the planned path [ours: the paper forecasts vehicles
-            only, and a single frame gives no pedestrian velocity].
-        approach_decel: 0 (default): a predicted vehicle collision anywhere in the checked
-            horizon forces a stop [paper, LAV]. Above 0 (m/s^2): it caps the desired speed at
-            ``sqrt(2 approach_decel room)`` instead, ``room`` being the path length to the
-            last waypoint before the hit less ``approach_buffer``; the ego brakes when the
-            cap is below ``brake_speed`` or its speed exceeds the cap by more than
-            ``approach_tolerance`` (m/s) [ours: so that it closes up to a queue].
-        approach_buffer: m kept free before the last clear waypoint [ours].
-        approach_tolerance: m/s over the cap before it brakes [ours].
-    """
-
-    turn: PIDGains = LAV_TURN
-    speed: PIDGains = LAV_SPEED
-    waypoint_hz: float = 4.0
-    aim_index: tuple[int, ...] = (4, 4, 4, 3, 6, 6)
-    curvature_window: tuple[int, int] = (1, 9)
-    min_curvature: float = 0.02
-    min_step: float = 0.1
-    speed_ratio: tuple[float, ...] = (0.8, 0.8, 0.8, 0.6, 0.8, 0.8)
-    brake_speed: float = 0.8
-    clip_delta: float = 0.25
-    max_throttle: float = 0.8
-    max_speed: float = 35.0 / 3.6
-    stop_threshold: float = 0.5
-    ego_size: tuple[float, float] = (4.9, 2.1)
-    margin_moving: float = 0.5
-    margin_static: float = 0.2
-    static_speed: float = 0.8
-    behind_skip: float = 2.0
-    collision_steps: int = 20
-    check_pedestrians: bool = True
-    margin_pedestrian: float = 0.5
-    approach_decel: float = 0.0
-    approach_buffer: float = 2.0
-    approach_tolerance: float = 0.5
-
-    def __post_init__(self) -> None:
-        for name in ("approach_decel", "approach_buffer", "approach_tolerance"):
-            if not float(getattr(self, name)) >= 0.0:
-                raise ValueError(f"ControllerConfig.{name} must be >= 0; got "
-                                 f"{getattr(self, name)!r}")
-
-
-def config_overrides(items: list[str]) -> dict[str, object]:
-    """``["FIELD=VALUE", ...]`` (VALUE as JSON) -> fields to ``replace`` in a ControllerConfig.
-
-    Raises:
-        ValueError: an unknown field or a value that is not JSON (one-line message).
-    """
-    fields = {f.name for f in dataclasses.fields(ControllerConfig)}
-    out: dict[str, object] = {}
-    for item in items:
-        key, _, value = item.partition("=")
-        if key not in fields:
-            raise ValueError(f"{item}: ControllerConfig has no field {key!r}")
-        try:
-            out[key] = json.loads(value)
-        except json.JSONDecodeError:
-            raise ValueError(f"{item}: the value must be a JSON number or list") from None
-    return out
-
-
-def controller_config(fields: dict[str, object]) -> ControllerConfig:
-    """A ControllerConfig with the numeric / boolean ``fields`` replaced (from JSON).
-
-    Only fields whose default is a number or a bool can be set this way (not the PID gains
-    or the per-command tuples), and each value must have the default's type (an int is
-    accepted for a float).
-
-    Raises:
-        ValueError: an unknown field, a value of the wrong type or out of range (one line).
-    """
-    base = ControllerConfig()
-    out: dict[str, object] = {}
-    for key, value in fields.items():
-        default = getattr(base, key, None)
-        if key not in {f.name for f in dataclasses.fields(ControllerConfig)} or not isinstance(
-                default, (bool, int, float)):
-            raise ValueError(f"ControllerConfig has no numeric field {key!r}")
-        if isinstance(default, bool):
-            ok = isinstance(value, bool)
-        elif isinstance(default, int):
-            ok = isinstance(value, int) and not isinstance(value, bool)
-        else:
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if not ok:
-            kind = {bool: "a bool", int: "an int"}.get(type(default), "a number")
-            raise ValueError(f"ControllerConfig.{key} must be {kind}; got {value!r}")
-        out[key] = float(value) if isinstance(default, float) else value
-    return dataclasses.replace(base, **out)
 
 
 class StopReason(enum.Enum):
@@ -300,8 +180,8 @@ def _pedestrians(detections: Detections, index: int) -> np.ndarray:
 class CollisionAwareController:
     """Stateful (PID windows): one instance per episode."""
 
-    def __init__(self, config: ControllerConfig = ControllerConfig()) -> None:
-        self.config = config
+    def __init__(self, config: ControllerConfig | None = None) -> None:
+        self.config = config = config or ControllerConfig()
         self.turn = PIDController(config.turn)
         self.speed = PIDController(config.speed)
 

@@ -10,12 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.interactionnet.controller import (
-    CollisionAwareController,
-    ControllerConfig,
-    PlanForControl,
-    config_overrides,
-)
+from agents.interactionnet.controller import CollisionAwareController, PlanForControl
+from agents.interactionnet.controller_config import ControllerConfig, config_overrides
 
 _PATH = Path(__file__).resolve().parents[2] / "scripts" / "interactionnet_stop_audit.py"
 _spec = importlib.util.spec_from_file_location("interactionnet_stop_audit", _PATH)

@@ -231,7 +231,7 @@ def test_approach_closes_up_to_a_standing_car_and_stops_short_of_it():
 
 
 def test_controller_config_checks_its_approach_fields():
-    from agents.interactionnet.controller import controller_config
+    from agents.interactionnet.controller_config import controller_config
 
     assert controller_config({"approach_decel": 2}).approach_decel == 2.0
     assert controller_config({"collision_steps": 12}).collision_steps == 12
