@@ -8,7 +8,8 @@ Runs ``InteractionNetAgent`` (the shipped checkpoint, or ``--checkpoint``) in th
 game second: the ego speed, the behaviour command (``cmd``), the plan's desired speed, the
 stop reason (none, plan, stop head, collision, pedestrian), for a stop which detection
 caused it, and with the approach rule (``--set approach_decel=2``) the speed cap of a
-predicted hit (``cap``). ``--set FIELD=NUMBER ...`` replaces fields of the controller's ``ControllerConfig`` for the run.
+predicted hit (``cap``). ``--set FIELD=NUMBER ...`` replaces fields of the controller's
+``ControllerConfig`` for the run.
 Each sample also has the ego's signed distance from the route's plan (``off``, m, left of
 the direction of travel positive) and that of the planned waypoint farthest from it
 (``plan_off``): whether the model plans off the route, or the controller leaves a good plan.
