@@ -34,6 +34,7 @@ from __future__ import annotations
 import argparse
 import collections
 import json
+import math
 import os
 import sys
 from dataclasses import replace
@@ -141,7 +142,7 @@ class ProbeAgent(InteractionNetAgent):
                    "cmd": Behavior(self.command).name.lower(),
                    "pose": [float(v) for v in pose],
                    "plan_w": np.asarray(self.plan, dtype=float).tolist()}
-            if d.speed_cap != float("inf"):  # approach rule: a hit ahead caps the speed
+            if math.isfinite(d.speed_cap):  # approach rule: a hit ahead caps the speed
                 row["cap"] = round(d.speed_cap, 2)
             if d.collision_with >= 0:
                 row["vehicle_xy_yaw"] = [round(float(v), 1) for v in

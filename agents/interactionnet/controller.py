@@ -231,15 +231,15 @@ class CollisionAwareController:
         steps = np.flatnonzero(hit.any(axis=0))
         return int(steps[0]) if len(steps) else -1
 
-    def approach_cap(self, plan: np.ndarray, hit_step: int) -> float:
+    def approach_cap(self, steps: np.ndarray, hit_step: int) -> float:
         """m/s from which the ego stops at ``approach_decel`` with ``approach_buffer`` m to
-        spare before waypoint ``hit_step - 1`` (the last clear one; the ego itself for 0),
-        along the plan ``(T, 2)``; inf without a hit or with the rule off."""
+        spare before waypoint ``hit_step - 1`` (the last clear one; the ego itself for 0);
+        ``steps`` (T,) are the plan's step lengths from the ego, m. Inf without a hit or with
+        the rule off."""
         cfg = self.config
         if hit_step < 0 or cfg.approach_decel <= 0:
             return math.inf
-        path = np.concatenate([np.zeros((1, 2)), plan[:hit_step]], axis=0)  # to the last clear
-        room = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) - cfg.approach_buffer
+        room = float(steps[:hit_step].sum()) - cfg.approach_buffer  # to the last clear waypoint
         return math.sqrt(2.0 * cfg.approach_decel * max(room, 0.0))
 
     def preview_point(self, plan: np.ndarray, command: int) -> tuple[int, float]:
@@ -262,15 +262,15 @@ class CollisionAwareController:
         """One control tick from the plan, the ego speed (m/s) and the behaviour index."""
         cfg = self.config
         path = np.concatenate([np.zeros((1, 2)), inp.plan], axis=0)
-        mean_step = float(np.linalg.norm(np.diff(path, axis=0), axis=1).mean())
-        desired = mean_step * cfg.waypoint_hz * cfg.speed_ratio[command]
+        steps = np.linalg.norm(np.diff(path, axis=0), axis=1)  # (T,) m
+        desired = float(steps.mean()) * cfg.waypoint_hz * cfg.speed_ratio[command]
         aim_i, kappa = self.preview_point(inp.plan, command)
         aim = inp.plan[aim_i]
         angle = math.degrees(math.atan2(float(aim[1]), float(aim[0]))) / 90.0
         steer = float(np.clip(self.turn.step(angle), -1.0, 1.0))
         other, hit_step = self.check_collision(inp)
         ped_step = self.check_pedestrians(inp) if cfg.check_pedestrians else -1
-        cap = self.approach_cap(inp.plan, hit_step)
+        cap = self.approach_cap(steps, hit_step)
         desired = min(desired, cap)
         reason = StopReason.NONE
         if inp.stop_probability >= cfg.stop_threshold:

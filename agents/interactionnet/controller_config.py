@@ -113,9 +113,8 @@ def controller_config(fields: dict[str, object]) -> ControllerConfig:
     base = ControllerConfig()
     out: dict[str, object] = {}
     for key, value in fields.items():
-        default = getattr(base, key, None)
-        if key not in {f.name for f in dataclasses.fields(ControllerConfig)} or not isinstance(
-                default, (bool, int, float)):
+        default = getattr(base, key, None)  # methods and gains fail the type test
+        if not isinstance(default, (bool, int, float)):
             raise ValueError(f"ControllerConfig has no numeric field {key!r}")
         if isinstance(default, bool):
             ok = isinstance(value, bool)
