@@ -5,7 +5,9 @@
 
 Runs ``InteractionNetAgent`` (the shipped checkpoint, or ``--checkpoint``) in the loop
 ``ib-eval`` uses, for ``--game-s`` simulated seconds, and samples the controller once per
-game second: the ego speed, the behaviour command (``cmd``), the plan's desired speed, the
+game second: the ego speed, the behaviour command (``cmd``) and the GNSS target (``target``,
+the ego frame of the detections, m), the plan's last waypoint in that frame (``plan_end``,
+as the model planned it at its last camera frame), the plan's desired speed, the
 stop reason (none, plan, stop head, collision, pedestrian), for a stop which detection
 caused it, and with the approach rule (``--set approach_decel=2``) the speed cap of a
 predicted hit (``cap``). ``--set FIELD=NUMBER ...`` replaces fields of the controller's
@@ -141,7 +143,9 @@ class ProbeAgent(InteractionNetAgent):
                    "desired": round(d.desired_speed, 2), "stop": d.stop_reason.value,
                    "cmd": Behavior(self.command).name.lower(),
                    "pose": [float(v) for v in pose],
-                   "plan_w": np.asarray(self.plan, dtype=float).tolist()}
+                   "target": [round(float(v), 1) for v in _to_ego(self._target(), pose)],
+                   "plan_w": np.asarray(self.plan, dtype=float).tolist(),
+                   "plan_end": [round(float(v), 1) for v in plan.plan[-1]]}
             if math.isfinite(d.speed_cap):  # approach rule: a hit ahead caps the speed
                 row["cap"] = round(d.speed_cap, 2)
             if d.collision_with >= 0:
@@ -159,6 +163,11 @@ class ProbeAgent(InteractionNetAgent):
                                          for p in plan.pedestrians]
             self.samples.append(row)
         return control
+
+    def _target(self) -> np.ndarray:
+        """The navigator's current target, world (2,) m (what its last ``step`` returned)."""
+        nav = self.navigator
+        return nav.points[min(nav.first + 1, len(nav.points) - 1)]
 
     def destroy(self):
         Path(os.environ[_LOG]).write_text(json.dumps(self.samples))

@@ -96,6 +96,9 @@ class AgentSettings:
         controller: the collision-aware controller's parameters; the JSON key
             ``controller`` is an object of numeric ``ControllerConfig`` fields to replace,
             e.g. ``{"approach_decel": 2.0}``.
+        navigator: fields of the command rule (:class:`NavigatorConfig`) that replace the
+            rule read from the checkpoint's card (:func:`navigator_config`), e.g.
+            ``{"hold_turns": true}``; empty: the card's rule.
     """
 
     checkpoint: Path = DEFAULT_CHECKPOINT
@@ -103,9 +106,33 @@ class AgentSettings:
     det_min_score: tuple[float, float] = DEFAULT_DET_MIN_SCORE
     threads: int = 1
     controller: ControllerConfig = ControllerConfig()
+    navigator: tuple[tuple[str, Any], ...] = ()
 
 
-_KEYS = ("checkpoint", "model_every", "det_min_score", "threads", "controller")
+_KEYS = ("checkpoint", "model_every", "det_min_score", "threads", "controller", "navigator")
+
+
+def _navigator_fields(fields: Any) -> tuple[tuple[str, Any], ...]:
+    """The agent config's ``navigator`` object, checked field by field.
+
+    Raises:
+        ValueError: not an object, an unknown field, or a value of the wrong type or range.
+    """
+    if not isinstance(fields, dict):
+        raise ValueError("must be an object of NavigatorConfig fields")
+    known = {f.name: f for f in dataclasses.fields(NavigatorConfig)}
+    out = []
+    for name, value in fields.items():
+        if name not in known:
+            raise ValueError(f"unknown field {name!r} (known: {', '.join(known)})")
+        if name == "hold_turns":
+            if not isinstance(value, bool):
+                raise ValueError("hold_turns must be true or false")
+        elif (not isinstance(value, (int, float)) or isinstance(value, bool)
+              or not math.isfinite(value) or value <= 0):
+            raise ValueError(f"{name} must be a number > 0")
+        out.append((name, value))
+    return tuple(out)
 
 
 def _resolve_config(path_to_conf_file: str | None,
@@ -144,10 +171,14 @@ def _resolve_config(path_to_conf_file: str | None,
         controller = controller_config(fields)
     except ValueError as e:
         raise ckpt.CheckpointError(f"agent config {path}: controller: {e}") from None
+    try:
+        navigator = _navigator_fields(conf.get("navigator", {}))
+    except ValueError as e:
+        raise ckpt.CheckpointError(f"agent config {path}: navigator: {e}") from None
     raw = Path(conf.get("checkpoint", default))
     return AgentSettings(checkpoint=raw if raw.is_absolute() else path.parent / raw,
                          model_every=every, det_min_score=(float(floors[0]), float(floors[1])),
-                         threads=threads, controller=controller)
+                         threads=threads, controller=controller, navigator=navigator)
 
 
 def navigator_config(checkpoint: dict[str, Any]) -> NavigatorConfig:
@@ -198,7 +229,8 @@ class InteractionNetAgent(AutonomousAgent):
                                                 det_min_score=self.settings.det_min_score)
         self.config = self.model.config
         self.controller = CollisionAwareController(self.settings.controller)
-        self.navigator_config = navigator_config(self.checkpoint)
+        self.navigator_config = dataclasses.replace(navigator_config(self.checkpoint),
+                                                    **dict(self.settings.navigator))
         self._specs = self.sensors()
         self.projections = camera_projections(self._specs, self.config.image_hw)
         self._rgb_ids = [s["id"] for s in self._specs if s["type"] == "sensor.camera.rgb"]

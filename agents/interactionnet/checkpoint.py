@@ -146,6 +146,9 @@ def load_model(path: str | Path, model_cls: Any = None) -> tuple[Any, dict[str, 
 
 
 _VARIANT_FIELDS = ("name", "use_local_transformer", "use_global_transformer")
+_LOSS_ONLY_FIELDS = ("plan_branch_weights",)
+"""Config fields that shape only the training loss, not the weights: ``--init`` may change
+them."""
 _TRANSFORMERS = ("jpp.local.", "jpp.global_.")
 
 
@@ -164,7 +167,7 @@ def load_variant(path: str | Path, config: InteractionNetConfig, model_cls: Any 
         from .model import InteractionNet as model_cls
     data = load(path)
     other = config_from_dict(data["config"])
-    same = {f: getattr(config, f) for f in _VARIANT_FIELDS}
+    same = {f: getattr(config, f) for f in _VARIANT_FIELDS + _LOSS_ONLY_FIELDS}
     if dataclasses.replace(other, **same) != config:
         raise CheckpointError(f"--init {path} has another config than the preset")
     model = model_cls(config)

@@ -137,6 +137,11 @@ class InteractionNetConfig:
         det_weight / seg_weight / image_seg_weight / stop_weight: perception loss weights.
         box_weight / ori_weight / offset_weight: weights of the CenterPoint regressions.
         jpp_weight: lambda in L = L_per + lambda * L_jpp.
+        plan_branch_weights: weight of each sample's planning L1 by its command, one per
+            behaviour in :class:`Behavior` order (the weighted mean over the batch enters
+            L_jpp; the logged ``planning`` stays the plain L1). Uniform by default, as the
+            paper writes L_planning and as the shipped checkpoints were trained; LAV's
+            ``branch_weights`` are (5, 5, 5, 1, 1, 1), the junction commands five times.
     """
 
     name: str = "paper"
@@ -197,6 +202,7 @@ class InteractionNetConfig:
     ori_weight: float = 1.0
     offset_weight: float = 1.0
     jpp_weight: float = 0.25
+    plan_branch_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
 
     def __post_init__(self) -> None:
         if self.grid_hw[0] % 2 or self.grid_hw[1] % 2:
@@ -232,6 +238,10 @@ class InteractionNetConfig:
             raise ValueError(f"lidar_sweeps={self.lidar_sweeps} needs lidar_raw_dim={want} "
                              f"(x, y, z, intensity + a one-hot slice code when > 1), not "
                              f"{self.lidar_raw_dim}, and sweep_gap_s > 0")
+        w = self.plan_branch_weights
+        if len(w) != self.num_behaviors or not all(x > 0 for x in w):
+            raise ValueError(f"plan_branch_weights={w!r}: give {self.num_behaviors} weights > 0, "
+                             "one per behaviour")
         floors = self.det_min_score
         floors = floors if isinstance(floors, tuple) else (floors,)
         if len(floors) not in (1, len(DetClass)) or not all(0.0 <= f <= 1.0 for f in floors):

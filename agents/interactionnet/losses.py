@@ -28,8 +28,9 @@ class LossTerms:
     Attributes:
         heatmap / box / orientation / offset: CenterPoint terms (unweighted).
         bev_seg: BEV BCE. image_seg: ERFNet cross-entropy. stop: stop-head BCE.
-        planning / prediction: L1, m.
-        perception: L_per (weighted). jpp: L_jpp. total: L_per + lambda L_jpp.
+        planning / prediction: L1, m (planning unweighted, whatever the branch weights).
+        perception: L_per (weighted). jpp: L_jpp (with the planning L1 weighted by
+        ``plan_branch_weights``). total: L_per + lambda L_jpp.
     """
 
     heatmap: torch.Tensor
@@ -78,8 +79,10 @@ def compute_losses(
     output: InteractionNetOutput,
     targets: InteractionNetTargets,
     config: InteractionNetConfig,
+    command: torch.Tensor | None = None,
 ) -> LossTerms:
-    """All loss terms for a batch; terms whose targets are missing are 0."""
+    """All loss terms for a batch; terms whose targets are missing are 0. ``command`` (B,)
+    long: the batch's behaviours, for ``config.plan_branch_weights`` (None: uniform)."""
     if output.bev_seg_logits is None:
         raise ValueError("losses need the BEV map: run the model with run_bev_seg=True")
     zero = output.bev_seg_logits.new_zeros(())
@@ -104,10 +107,17 @@ def compute_losses(
     )
     planning = prediction = zero
     if output.jpp is not None:
-        planning = F.l1_loss(output.jpp.ego_plan, targets.ego_future)
+        per_sample = (output.jpp.ego_plan - targets.ego_future).abs().mean(dim=(1, 2))  # (B,)
+        planning = per_sample.mean()
+        weighted = planning
+        if command is not None and any(w != 1.0 for w in config.plan_branch_weights):
+            w = per_sample.new_tensor(config.plan_branch_weights)[command]  # (B,)
+            weighted = (w * per_sample).sum() / w.sum()  # LAV's branch_weights
         gt, mask = prediction_targets(output, targets)  # (B, N, T, 2), (B, N)
         prediction = masked_l1(output.jpp.others_future.flatten(2), gt.flatten(2), mask)
-    jpp = planning + prediction
+    else:
+        weighted = planning
+    jpp = weighted + prediction
     return LossTerms(
         heatmap=heat,
         box=box,

@@ -140,7 +140,8 @@ class InteractionNet(nn.Module):
             others_source=source,
             others_size=size,
         )
-        losses = compute_losses(output, targets, self.config) if targets is not None else None
+        losses = (compute_losses(output, targets, self.config, batch.command)
+                  if targets is not None else None)
         return output, losses
 
 

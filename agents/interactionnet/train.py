@@ -26,7 +26,7 @@ import enum
 import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NoReturn
 
@@ -311,6 +311,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="epochs per stage, or one number per stage for --stage all")
     p.add_argument("--lidar-sweeps", type=int, default=None, metavar="S",
                    help="LiDAR time slices 0.25 s apart (paper and presets: 1; LAV: 3)")
+    p.add_argument("--plan-branch-weights", type=float, nargs=6, metavar="W",
+                   help="planning L1 weight per command (left right straight follow "
+                        "change-left change-right); default uniform, LAV: 5 5 5 1 1 1")
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--val-fraction", type=float, default=0.1)
@@ -344,6 +347,11 @@ def _settings(args: argparse.Namespace) -> tuple[InteractionNetConfig, TrainSett
         config = with_sweeps(config, args.lidar_sweeps)
     if args.ablation:
         config = ablation(config, Ablation(args.ablation))
+    if args.plan_branch_weights is not None:
+        if not all(w > 0 for w in args.plan_branch_weights):
+            raise InputError(f"--plan-branch-weights {args.plan_branch_weights}: give 6 "
+                             "weights > 0")
+        config = replace(config, plan_branch_weights=tuple(args.plan_branch_weights))
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     settings = TrainSettings(stages=stages, epochs=epochs, batch_size=args.batch_size,
                              lr=args.lr, val_fraction=args.val_fraction,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -56,7 +57,7 @@ def test_missing_or_corrupt_checkpoint_is_a_clear_error(tmp_path):
     with pytest.raises(ckpt.CheckpointError, match="missing.pt does not exist"):
         InteractionNetAgent().setup(str(conf))
     conf.write_text(json.dumps({"routes": [], "checkpoint": "missing.pt"}))
-    with pytest.raises(ckpt.CheckpointError, match=r"controller; got \[.routes.\]"):
+    with pytest.raises(ckpt.CheckpointError, match=r"navigator; got \[.routes.\]"):
         InteractionNetAgent.validate_setup(str(conf))
 
 
@@ -68,6 +69,11 @@ def test_missing_or_corrupt_checkpoint_is_a_clear_error(tmp_path):
     ({"controller": [1]}, "controller must be an object"),
     ({"controller": {"approach_decel": -2.0}}, "controller: ControllerConfig.approach_decel"),
     ({"controller": {"margin": 1.0}}, "controller: ControllerConfig has no numeric field"),
+    ({"navigator": [1]}, "navigator: must be an object of NavigatorConfig fields"),
+    ({"navigator": {"hold": True}}, "navigator: unknown field 'hold'"),
+    ({"navigator": {"hold_turns": 1}}, "navigator: hold_turns must be true or false"),
+    ({"navigator": {"reach_m": 0}}, "navigator: reach_m must be a number > 0"),
+    ({"navigator": {"window_m": True}}, "navigator: window_m must be a number > 0"),
 ])
 def test_agent_config_values_are_checked(tmp_path, conf, words):
     path = tmp_path / "agent.json"
@@ -109,6 +115,16 @@ def test_the_agent_drives_with_the_command_rule_of_its_training_data(tiny, tmp_p
     assert agent.navigator_config == NavigatorConfig(hold_turns=True)
     with pytest.raises(ckpt.CheckpointError, match=r"unknown navigator settings \['reach'\]"):
         InteractionNetAgent().setup(str(tmp_path / "bad.pt"))
+    # the agent config's "navigator" replaces the card's fields it names, and only those
+    conf = tmp_path / "agent.json"
+    for name, fields, want in (
+            ("held.pt", {"hold_turns": False}, NavigatorConfig()),
+            ("plain.pt", {"hold_turns": True}, NavigatorConfig(hold_turns=True)),
+            ("held.pt", {"reach_m": 10}, NavigatorConfig(reach_m=10.0, hold_turns=True))):
+        conf.write_text(json.dumps({"checkpoint": name, "navigator": fields}))
+        agent = InteractionNetAgent()
+        agent.setup(str(conf))
+        assert agent.navigator_config == want
 
 
 def test_agent_config_sets_floors_and_threads(tiny, tmp_path):
@@ -327,3 +343,15 @@ def test_lidar_points_reach_the_model_in_the_ego_frame_and_inside_the_grid(tiny,
     np.testing.assert_allclose(x.points.numpy(), [[1.0, 2.0, mount_z - 1.0, 0.5],
                                                   [x0, y0, mount_z, 0.25]], atol=1e-6)
     assert x.point_batch.tolist() == [0, 0]
+
+
+def test_every_shipped_agent_config_loads():
+    from agents.interactionnet.agent import _resolve_config
+
+    shipped = sorted((Path(ckpt.__file__).parent / "configs").glob("*.json"))
+    assert {p.name for p in shipped} >= {"approach.json", "approach-hold.json"}
+    for path in shipped:
+        InteractionNetAgent.validate_setup(str(path))
+    held = _resolve_config(str(shipped[[p.name for p in shipped].index("approach-hold.json")]))
+    assert held.navigator == (("hold_turns", True),)
+    assert held.controller == ControllerConfig(approach_decel=2.0)

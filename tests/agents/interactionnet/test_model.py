@@ -86,6 +86,29 @@ def test_losses_are_combined_as_the_paper_writes():
     assert all(v > 0 for v in l.as_floats().values())
 
 
+def test_branch_weights_weight_each_sample_by_its_command():
+    from agents.interactionnet.config import Behavior
+    from agents.interactionnet.losses import compute_losses
+
+    torch.manual_seed(0)
+    model = InteractionNet(TINY).eval()
+    batch, targets = synthetic_batch(TINY, batch_size=2, num_points=1500, num_vehicles=3)
+    batch.command = torch.tensor([int(Behavior.LEFT), int(Behavior.FOLLOW)])
+    with torch.no_grad():
+        out, plain = model(batch, targets)
+        lav = replace(TINY, plan_branch_weights=(5.0, 5.0, 5.0, 1.0, 1.0, 1.0))
+        weighted = compute_losses(out, targets, lav, batch.command)
+    err = (out.jpp.ego_plan - targets.ego_future).abs().mean(dim=(1, 2))  # (2,) per sample
+    torch.testing.assert_close(plain.planning, err.mean())  # uniform: the plain L1
+    torch.testing.assert_close(plain.jpp, plain.planning + plain.prediction)
+    torch.testing.assert_close(weighted.planning, err.mean())  # the log stays the plain L1
+    torch.testing.assert_close(weighted.jpp, (5 * err[0] + err[1]) / 6 + weighted.prediction)
+    with pytest.raises(ValueError, match="plan_branch_weights"):
+        replace(TINY, plan_branch_weights=(5.0, 5.0, 5.0))
+    with pytest.raises(ValueError, match="plan_branch_weights"):
+        replace(TINY, plan_branch_weights=(5.0, 5.0, 5.0, 1.0, 1.0, 0.0))
+
+
 def test_perception_only_pass_and_parameter_split():
     model = InteractionNet(TINY)
     batch, targets = synthetic_batch(TINY, batch_size=1, num_points=1500)

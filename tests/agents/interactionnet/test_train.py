@@ -109,6 +109,10 @@ def test_init_refuses_another_preset(tiny, data, tmp_path):
     train(tiny, data, out, _settings((Stage.PERCEPTION,), (1,)), quiet=True)
     with pytest.raises(ckpt.CheckpointError, match="another config"):
         ckpt.load_variant(out / "perception.pt", replace(tiny, embed_dim=tiny.embed_dim * 2))
+    # a loss-only field may differ: the weights are the same, the next stage weights its loss
+    lav = replace(tiny, plan_branch_weights=(5.0, 5.0, 5.0, 1.0, 1.0, 1.0))
+    model = ckpt.load_variant(out / "perception.pt", lav)
+    assert model.config.plan_branch_weights == lav.plan_branch_weights
 
 
 def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsys):
@@ -140,6 +144,7 @@ def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsy
     assert e.value.code == 0 and (out / "model.pt").is_file()
     config = ckpt.load(out / "model.pt")["config"]  # LAV's temporal LiDAR, as an option
     assert (config["name"], config["lidar_sweeps"], config["lidar_raw_dim"]) == ("cpu-s3", 3, 7)
+    assert list(config["plan_branch_weights"]) == [1.0] * 6  # uniform unless asked
     (out / "last.pt").write_bytes(b"garbage")
     with pytest.raises(SystemExit) as e:
         main(["--stage", "perception", "--data", str(data), "--out", str(out), "--resume"])
@@ -154,6 +159,8 @@ def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsy
         (["--stage", "all", "--epochs", "1,2"], "need 3 positive"),
         (["--stage", "perception", "--resume"], "last.pt does not exist"),
         (["--stage", "perception", "--lidar-sweeps", "0"], "give 1 to 8 slices"),
+        (["--stage", "perception", "--plan-branch-weights", "5", "5", "5", "1", "1", "0"],
+         "give 6 weights > 0"),
     ],
 )
 def test_cli_bad_input_is_one_line_exit_2(data, tmp_path, capsys, argv, words):
