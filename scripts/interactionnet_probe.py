@@ -143,7 +143,7 @@ class ProbeAgent(InteractionNetAgent):
                    "desired": round(d.desired_speed, 2), "stop": d.stop_reason.value,
                    "cmd": Behavior(self.command).name.lower(),
                    "pose": [float(v) for v in pose],
-                   "target": [round(float(v), 1) for v in _to_ego(self._target(), pose)],
+                   "target": [round(float(v), 1) for v in _to_ego(self.target, pose)],
                    "plan_w": np.asarray(self.plan, dtype=float).tolist(),
                    "plan_end": [round(float(v), 1) for v in plan.plan[-1]]}
             if math.isfinite(d.speed_cap):  # approach rule: a hit ahead caps the speed
@@ -163,11 +163,6 @@ class ProbeAgent(InteractionNetAgent):
                                          for p in plan.pedestrians]
             self.samples.append(row)
         return control
-
-    def _target(self) -> np.ndarray:
-        """The navigator's current target, world (2,) m (what its last ``step`` returned)."""
-        nav = self.navigator
-        return nav.points[min(nav.first + 1, len(nav.points) - 1)]
 
     def destroy(self):
         Path(os.environ[_LOG]).write_text(json.dumps(self.samples))

@@ -87,16 +87,16 @@ def plan_turns(model, batch, command: int, target: np.ndarray) -> dict[str, floa
     return turns
 
 
-def prefilter(index, rows: np.ndarray, args) -> list[int]:
+def prefilter(index, rows: np.ndarray, args, frames_per_second: float) -> list[int]:
     """The dataset rows worth loading: every ``--every``-th of ``rows`` whose recorded yaw
-    changes by more than ``--turn-deg`` - 10 degrees over the next 5 s (the index's poses),
-    plus at most ``--max-straight`` evenly spaced others (the exact groups are set later
-    from the recorded future)."""
+    changes by more than ``--turn-deg`` - 10 degrees over the next 5 s (the index's poses,
+    ``frames_per_second`` the collection's rate), plus at most ``--max-straight`` evenly
+    spaced others (the exact groups are set later from the recorded future)."""
     yaw = index["ego_yaw"].to_numpy(float)
     route = index["route"].astype(str).to_numpy()
     frame = index["index"].to_numpy(int)
     by_key = {(r, f): j for j, (r, f) in enumerate(zip(route, frame, strict=True))}
-    steps = int(round(5.0 * ds_rate(index)))
+    steps = int(round(5.0 * frames_per_second))
     turning, other = [], []
     for j in rows[::args.every]:
         later = by_key.get((route[j], frame[j] + steps))
@@ -107,12 +107,6 @@ def prefilter(index, rows: np.ndarray, args) -> list[int]:
     if len(other) > args.max_straight:
         other = [other[k] for k in np.linspace(0, len(other) - 1, args.max_straight).astype(int)]
     return sorted(turning + other)
-
-
-def ds_rate(index) -> float:
-    """Frames per second of a collection's index (from its ``t`` column)."""
-    dt = np.diff(index["t"].to_numpy(float)[:2])
-    return float(1.0 / dt[0]) if len(dt) and dt[0] > 0 else 4.0
 
 
 def measure(model, ds, frames: list[int], args) -> dict[str, dict]:
@@ -195,7 +189,8 @@ def main(argv: list[str] | None = None) -> int:
     keep = idx["index"].astype(int) < TWIN_INDEX_OFFSET
     if args.routes:
         keep &= idx["route"].astype(str).isin([str(r) for r in args.routes])
-    frames = prefilter(idx, np.flatnonzero(keep.to_numpy()), args)
+    frames = prefilter(idx, np.flatnonzero(keep.to_numpy()), args,
+                       float(ds.manifest["frames_per_second"]))
     print(f"{args.checkpoint}: {len(frames)} recorded frames of {args.data}"
           + (f", routes {' '.join(args.routes)}" if args.routes else ""))
     groups = measure(model, ds, frames, args)

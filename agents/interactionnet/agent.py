@@ -203,6 +203,7 @@ class InteractionNetAgent(AutonomousAgent):
         model: the network (eval mode). config: its config.
         last_debug: the controller's last :class:`ControllerDebug`.
         command: the behaviour index (:class:`~.config.Behavior`) of the last tick, or -1.
+        target: the navigator's GNSS target of the last tick, world (2,) m, or None.
         model_ms: wall time of each model run, ms (for the inference benchmark).
         default_checkpoint: used when ``--agent-config`` names none (class attribute).
     """
@@ -240,6 +241,7 @@ class InteractionNetAgent(AutonomousAgent):
         self.model_ms: list[float] = []
         self.last_debug: ControllerDebug | None = None
         self.command = -1
+        self.target: np.ndarray | None = None
         self._kept: dict[str, Any] | None = None
         self._image_frame = -1
         self.sweeps = SweepBuffer(self.config.lidar_sweeps, self.config.sweep_gap_s)
@@ -353,6 +355,7 @@ class InteractionNetAgent(AutonomousAgent):
         if self.navigator is None:
             raise RuntimeError("set_global_plan was not called before run_step")
         target_w, road_option = self.navigator.step(pose[:2])
+        self.target = target_w
         command = self.command = int(behavior(road_option))
         if self.config.lidar_sweeps > 1:  # keep each new sweep for the later time slices
             lidar_frame = int(input_data[self._lidar["id"]][0])

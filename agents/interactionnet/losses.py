@@ -105,18 +105,15 @@ def compute_losses(
         + config.image_seg_weight * image
         + config.stop_weight * stop
     )
-    planning = prediction = zero
+    planning = weighted = prediction = zero
     if output.jpp is not None:
         per_sample = (output.jpp.ego_plan - targets.ego_future).abs().mean(dim=(1, 2))  # (B,)
-        planning = per_sample.mean()
-        weighted = planning
+        planning = weighted = per_sample.mean()
         if command is not None and any(w != 1.0 for w in config.plan_branch_weights):
             w = per_sample.new_tensor(config.plan_branch_weights)[command]  # (B,)
             weighted = (w * per_sample).sum() / w.sum()  # LAV's branch_weights
         gt, mask = prediction_targets(output, targets)  # (B, N, T, 2), (B, N)
         prediction = masked_l1(output.jpp.others_future.flatten(2), gt.flatten(2), mask)
-    else:
-        weighted = planning
     jpp = weighted + prediction
     return LossTerms(
         heatmap=heat,

@@ -93,13 +93,3 @@ def test_nearest_truth_and_the_summary_of_causes():
     assert probe.summarise_causes(samples[2:4]).startswith("collision stops 1:")
     assert probe.summarise_causes(samples[4:]).endswith("no cause within 1.5 m of a true actor")
 
-
-def test_the_printed_target_is_the_one_the_navigator_returned():
-    from agents.interactionnet.navigation import RouteNavigator
-
-    nav = RouteNavigator(np.array([[0.0, 0.0], [30.0, 0.0], [60.0, 0.0], [90.0, 0.0]]),
-                         np.array([4, 4, 1, 4]))
-    agent = SimpleNamespace(navigator=nav)
-    for x in (0.0, 15.0, 45.0, 80.0, 95.0):
-        target, _ = nav.step(np.array([x, 0.0]))
-        assert probe.ProbeAgent._target(agent) == pytest.approx(target)

@@ -74,10 +74,9 @@ def test_plan_turns_reads_each_condition_back():
 def test_prefilter_keeps_turning_frames_and_caps_the_others():
     n = 60  # one route at 4 Hz; the yaw turns 90 deg left over frames 20-40
     yaw = np.clip((np.arange(n) - 20) / 20.0, 0.0, 1.0) * np.pi / 2
-    index = pd.DataFrame({"route": ["7"] * n, "index": np.arange(n), "t": np.arange(n) / 4.0,
-                          "ego_yaw": yaw})
+    index = pd.DataFrame({"route": ["7"] * n, "index": np.arange(n), "ego_yaw": yaw})
     args = Namespace(every=1, turn_deg=30.0, max_straight=3)
-    rows = pc.prefilter(index, np.arange(n), args)
+    rows = pc.prefilter(index, np.arange(n), args, frames_per_second=4.0)
     turning = [j for j in range(n - 20) if np.degrees(abs(yaw[j + 20] - yaw[j])) > 20.0]
     assert set(turning) <= set(rows)
     assert len(set(rows) - set(turning)) == 3  # the capped others

@@ -213,6 +213,7 @@ def test_a_few_ticks_in_the_world(tiny, tmp_path):
         lidar_frames.append(data["lidar"][0])
         control = agent.run_step(data, state.t)
         validate_control(control)
+        assert agent.target is not None and agent.target.shape == (2,)  # world, for probes
         if agent.predictions is not None:
             published.append(validate_predictions(agent.predictions))
             agent.predictions = None
