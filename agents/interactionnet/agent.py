@@ -129,8 +129,9 @@ def _navigator_fields(fields: Any) -> tuple[tuple[str, Any], ...]:
             if not isinstance(value, bool):
                 raise ValueError("hold_turns must be true or false")
         elif (not isinstance(value, (int, float)) or isinstance(value, bool)
-              or not math.isfinite(value) or value <= 0):
-            raise ValueError(f"{name} must be a number > 0")
+              or not math.isfinite(value) or value < 0 or (value == 0 and name != "hold_exit_m")):
+            raise ValueError(f"{name} must be a number > 0" if name != "hold_exit_m"
+                             else "hold_exit_m must be a number >= 0")
         out.append((name, value))
     return tuple(out)
 

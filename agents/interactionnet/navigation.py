@@ -35,11 +35,15 @@ class NavigatorConfig:
             True [ours]: the command is also the junction's while the ego is on the segment
             that leads into the junction's first point or on the junction's own segment
             (by its projection on the sparse route); the target is unchanged.
+        hold_exit_m: with ``hold_turns`` [ours], also keep the junction's command for this
+            many metres past the junction's last point (0: not at all), while the ego comes
+            out of the turn.
     """
 
     reach_m: float = 20.0
     window_m: float = 75.0
     hold_turns: bool = False
+    hold_exit_m: float = 0.0
 
 
 JUNCTION_OPTIONS = (1, 2, 3)
@@ -83,27 +87,31 @@ class RouteNavigator:
         target = self.first + 1
         command = int(self.commands[target])
         if self.config.hold_turns:
-            j = self._segment(pos)
+            j, along = self._segment(pos)
             if int(self.commands[j]) in JUNCTION_OPTIONS:  # inside the junction
                 command = int(self.commands[j])
             elif j + 1 < n and int(self.commands[j + 1]) in JUNCTION_OPTIONS:  # leading into it
                 command = int(self.commands[j + 1])
+            elif (j > 0 and int(self.commands[j - 1]) in JUNCTION_OPTIONS
+                  and along < self.config.hold_exit_m):  # just out of it
+                command = int(self.commands[j - 1])
         return self.points[target].copy(), command
 
-    def _segment(self, pos: np.ndarray) -> int:
+    def _segment(self, pos: np.ndarray) -> tuple[int, float]:
         """Index of the first point of the sparse segment nearest to ``pos``, searched from the
-        segment before the current first point to the one after the target."""
+        segment before the current first point to the one after the target, and how far along
+        that segment ``pos`` projects (m)."""
         lo = max(self.first - 1, 0)
         hi = min(self.first + 2, self.points.shape[0] - 1)  # last segment start + 1
-        best, best_d = lo, math.inf
+        best, best_d, best_along = lo, math.inf, 0.0
         for j in range(lo, hi):
             a, b = self.points[j], self.points[j + 1]
             ab = b - a
             t = float(np.clip(np.dot(pos - a, ab) / max(float(np.dot(ab, ab)), 1e-9), 0.0, 1.0))
             d = float(np.linalg.norm(a + t * ab - pos))
             if d < best_d - 1e-9:
-                best, best_d = j, d
-        return best
+                best, best_d, best_along = j, d, t * float(np.linalg.norm(ab))
+        return best, best_along
 
 
 def behavior(road_option: int) -> Behavior:

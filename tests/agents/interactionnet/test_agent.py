@@ -74,6 +74,7 @@ def test_missing_or_corrupt_checkpoint_is_a_clear_error(tmp_path):
     ({"navigator": {"hold_turns": 1}}, "navigator: hold_turns must be true or false"),
     ({"navigator": {"reach_m": 0}}, "navigator: reach_m must be a number > 0"),
     ({"navigator": {"window_m": True}}, "navigator: window_m must be a number > 0"),
+    ({"navigator": {"hold_exit_m": -1}}, "navigator: hold_exit_m must be a number >= 0"),
 ])
 def test_agent_config_values_are_checked(tmp_path, conf, words):
     path = tmp_path / "agent.json"

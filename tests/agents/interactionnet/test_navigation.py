@@ -55,3 +55,16 @@ def test_hold_turns_keeps_a_junction_command_until_its_segment_is_left():
     assert [c for _, c in got_plain] == [4, 1, 4, 4, 4]
     # Held: also over the last 20 m before the junction and inside it, not after it.
     assert [c for _, c in got_held] == [4, 1, 1, 1, 4]
+
+
+def test_hold_exit_keeps_the_command_a_set_distance_past_the_junction():
+    from agents.interactionnet.navigation import NavigatorConfig
+
+    pts = np.array([[0.0, 0], [50, 0], [100, 0], [100, 20], [100, 70]])  # as above
+    cmds = np.array([4, 4, 1, 4, 4])
+    where = [np.array(p, float) for p in ([90, 0], [100, 10], [100, 25], [100, 34], [100, 36])]
+    nav = RouteNavigator(pts, cmds, NavigatorConfig(hold_turns=True, hold_exit_m=15.0))
+    # 5 and 14 m past the junction's last point (100, 20): still LEFT; 16 m: FOLLOW.
+    assert [nav.step(p)[1] for p in where] == [1, 1, 1, 1, 4]
+    plain = RouteNavigator(pts, cmds, NavigatorConfig(hold_turns=True))  # hold_exit_m 0
+    assert [plain.step(p)[1] for p in where] == [1, 1, 4, 4, 4]
