@@ -128,10 +128,12 @@ def _navigator_fields(fields: Any) -> tuple[tuple[str, Any], ...]:
         if name == "hold_turns":
             if not isinstance(value, bool):
                 raise ValueError("hold_turns must be true or false")
-        elif (not isinstance(value, (int, float)) or isinstance(value, bool)
-              or not math.isfinite(value) or value < 0 or (value == 0 and name != "hold_exit_m")):
-            raise ValueError(f"{name} must be a number > 0" if name != "hold_exit_m"
-                             else "hold_exit_m must be a number >= 0")
+        else:
+            bound = ">= 0" if name == "hold_exit_m" else "> 0"  # 0 m: no hold past the junction
+            number = (isinstance(value, (int, float)) and not isinstance(value, bool)
+                      and math.isfinite(value))
+            if not number or not (value >= 0 if bound == ">= 0" else value > 0):
+                raise ValueError(f"{name} must be a number {bound}")
         out.append((name, value))
     return tuple(out)
 
