@@ -49,7 +49,14 @@ from . import checkpoint as ckpt
 from .controller import CollisionAwareController, ControllerDebug, PlanForControl
 from .controller_config import ControllerConfig, controller_config
 from .dataset import camera_projections
-from .navigation import NavigatorConfig, RouteNavigator, behavior, compass_to_yaw, to_ego
+from .navigation import (
+    NavigatorConfig,
+    RouteNavigator,
+    behavior,
+    compass_to_yaw,
+    navigator_fields,
+    to_ego,
+)
 from .records import InteractionNetInput
 from .sweeps import SweepBuffer, stack_sweeps
 
@@ -112,32 +119,6 @@ class AgentSettings:
 _KEYS = ("checkpoint", "model_every", "det_min_score", "threads", "controller", "navigator")
 
 
-def _navigator_fields(fields: Any) -> tuple[tuple[str, Any], ...]:
-    """The agent config's ``navigator`` object, checked field by field.
-
-    Raises:
-        ValueError: not an object, an unknown field, or a value of the wrong type or range.
-    """
-    if not isinstance(fields, dict):
-        raise ValueError("must be an object of NavigatorConfig fields")
-    known = {f.name: f for f in dataclasses.fields(NavigatorConfig)}
-    out = []
-    for name, value in fields.items():
-        if name not in known:
-            raise ValueError(f"unknown field {name!r} (known: {', '.join(known)})")
-        if name == "hold_turns":
-            if not isinstance(value, bool):
-                raise ValueError("hold_turns must be true or false")
-        else:
-            bound = ">= 0" if name == "hold_exit_m" else "> 0"  # 0 m: no hold past the junction
-            number = (isinstance(value, (int, float)) and not isinstance(value, bool)
-                      and math.isfinite(value))
-            if not number or not (value >= 0 if bound == ">= 0" else value > 0):
-                raise ValueError(f"{name} must be a number {bound}")
-        out.append((name, value))
-    return tuple(out)
-
-
 def _resolve_config(path_to_conf_file: str | None,
                     default: Path = DEFAULT_CHECKPOINT) -> AgentSettings:
     """The settings from the agent config argument (None, a ``.pt`` or a ``.json``);
@@ -175,7 +156,7 @@ def _resolve_config(path_to_conf_file: str | None,
     except ValueError as e:
         raise ckpt.CheckpointError(f"agent config {path}: controller: {e}") from None
     try:
-        navigator = _navigator_fields(conf.get("navigator", {}))
+        navigator = navigator_fields(conf.get("navigator", {}))
     except ValueError as e:
         raise ckpt.CheckpointError(f"agent config {path}: navigator: {e}") from None
     raw = Path(conf.get("checkpoint", default))

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from dataclasses import fields as fields_of
+from typing import Any
 
 import numpy as np
 
@@ -44,6 +46,34 @@ class NavigatorConfig:
     window_m: float = 75.0
     hold_turns: bool = False
     hold_exit_m: float = 0.0
+
+
+
+def navigator_fields(fields: Any) -> tuple[tuple[str, Any], ...]:
+    """``NavigatorConfig`` fields to replace, from a JSON object (the agent config's
+    ``navigator`` key), checked field by field.
+
+    Raises:
+        ValueError: not an object, an unknown field, or a value of the wrong type or range.
+    """
+    if not isinstance(fields, dict):
+        raise ValueError("must be an object of NavigatorConfig fields")
+    known = [f.name for f in fields_of(NavigatorConfig)]
+    out = []
+    for name, value in fields.items():
+        if name not in known:
+            raise ValueError(f"unknown field {name!r} (known: {', '.join(known)})")
+        if name == "hold_turns":
+            if not isinstance(value, bool):
+                raise ValueError("hold_turns must be true or false")
+        else:
+            bound = ">= 0" if name == "hold_exit_m" else "> 0"  # 0 m: no hold past the junction
+            number = (isinstance(value, (int, float)) and not isinstance(value, bool)
+                      and math.isfinite(value))
+            if not number or not (value >= 0 if bound == ">= 0" else value > 0):
+                raise ValueError(f"{name} must be a number {bound}")
+        out.append((name, value))
+    return tuple(out)
 
 
 JUNCTION_OPTIONS = (1, 2, 3)
