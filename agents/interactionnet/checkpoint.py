@@ -146,7 +146,7 @@ def load_model(path: str | Path, model_cls: Any = None) -> tuple[Any, dict[str, 
 
 
 _VARIANT_FIELDS = ("name", "use_local_transformer", "use_global_transformer")
-_LOSS_ONLY_FIELDS = ("plan_branch_weights",)
+_LOSS_ONLY_FIELDS = ("plan_branch_weights", "branch_plan_weight")
 """Config fields that shape only the training loss, not the weights: ``--init`` may change
 them."""
 _TRANSFORMERS = ("jpp.local.", "jpp.global_.")

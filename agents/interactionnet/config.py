@@ -142,6 +142,11 @@ class InteractionNetConfig:
             L_jpp; the logged ``planning`` stays the plain L1). Uniform by default, as the
             paper writes L_planning and as the shipped checkpoints were trained; LAV's
             ``branch_weights`` are (5, 5, 5, 1, 1, 1), the junction commands five times.
+        branch_plan_weight: weight of a second planning L1, on the commanded branch before
+            refinement (weighted by ``plan_branch_weights`` too), added to L_jpp. Ours, 0 by
+            default: the paper supervises only the refined plan. LAV supervises every branch
+            with its privileged BEV planner's plans (its cast loss), which we do not have;
+            this supervises the commanded one with the expert's future instead.
     """
 
     name: str = "paper"
@@ -203,6 +208,7 @@ class InteractionNetConfig:
     offset_weight: float = 1.0
     jpp_weight: float = 0.25
     plan_branch_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+    branch_plan_weight: float = 0.0
 
     def __post_init__(self) -> None:
         if self.grid_hw[0] % 2 or self.grid_hw[1] % 2:
@@ -242,6 +248,8 @@ class InteractionNetConfig:
         if len(w) != self.num_behaviors or not all(x > 0 for x in w):
             raise ValueError(f"plan_branch_weights={w!r}: give {self.num_behaviors} weights > 0, "
                              "one per behaviour")
+        if not self.branch_plan_weight >= 0:
+            raise ValueError(f"branch_plan_weight={self.branch_plan_weight!r}: give a weight >= 0")
         floors = self.det_min_score
         floors = floors if isinstance(floors, tuple) else (floors,)
         if len(floors) not in (1, len(DetClass)) or not all(0.0 <= f <= 1.0 for f in floors):

@@ -29,6 +29,7 @@ class JppOutput:
         ego_branches: (B, 6, T, 2) unrefined behaviour-branch plans, or None unless asked
             for (only the commanded branch is computed by default).
         ego_plan: (B, T, 2) refined plan of the commanded branch.
+        ego_branch: (B, T, 2) the commanded branch before refinement (None in stand-ins).
         others_future: (B, N, T, 2) predicted positions of the other vehicles (0 where padded).
         others_pose: (B, N, 3) x, y, yaw the other vehicles were cropped at (jittered in
             training); their forecasts are made in this frame.
@@ -43,6 +44,7 @@ class JppOutput:
     others_pose: torch.Tensor
     others_valid: torch.Tensor
     local_attention: torch.Tensor | None = None
+    ego_branch: torch.Tensor | None = None
 
 
 class JointPlanningPrediction(nn.Module):
@@ -108,7 +110,9 @@ class JointPlanningPrediction(nn.Module):
         if hasattr(self, "global_"):
             x = self.global_(x, poses, valid)  # F_hat
         emb = self.embed(x.flatten(0, 1)).view(b, v, -1)  # (B, V, E)
-        branches, plan = self.ego_planner(emb[:, 0], command, target_point, speed, all_branches)
+        branches, branch, plan = self.ego_planner(
+            emb[:, 0], command, target_point, speed, all_branches
+        )
         t = plan.shape[1]
         local = self.other_predictor(emb[:, 1:].reshape(b * n, emb.shape[-1])).view(b, n, t, 2)
         others = local_to_ego(local, others_pose) * others_valid[..., None, None].to(local.dtype)
@@ -119,4 +123,5 @@ class JointPlanningPrediction(nn.Module):
             others_pose=others_pose,
             others_valid=others_valid,
             local_attention=attn,
+            ego_branch=branch,
         )

@@ -29,8 +29,9 @@ class LossTerms:
         heatmap / box / orientation / offset: CenterPoint terms (unweighted).
         bev_seg: BEV BCE. image_seg: ERFNet cross-entropy. stop: stop-head BCE.
         planning / prediction: L1, m (planning unweighted, whatever the branch weights).
-        perception: L_per (weighted). jpp: L_jpp (with the planning L1 weighted by
-        ``plan_branch_weights``). total: L_per + lambda L_jpp.
+        branch: L1 of the commanded branch before refinement, m (unweighted; in L_jpp
+        only with ``branch_plan_weight`` > 0). perception: L_per (weighted). jpp: L_jpp (with the
+        planning L1s weighted by ``plan_branch_weights``). total: L_per + lambda L_jpp.
     """
 
     heatmap: torch.Tensor
@@ -43,6 +44,7 @@ class LossTerms:
     planning: torch.Tensor
     prediction: torch.Tensor
     perception: torch.Tensor
+    branch: torch.Tensor
     jpp: torch.Tensor
     total: torch.Tensor
 
@@ -75,6 +77,15 @@ def prediction_targets(
     return gt, (source >= 0) & output.jpp.others_valid
 
 
+def _plan_l1(
+    plan: torch.Tensor, future: torch.Tensor, w: torch.Tensor | None
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Plain and command-weighted mean L1 of (B, T, 2) plans, m; ``w`` (B,) or None."""
+    per_sample = (plan - future).abs().mean(dim=(1, 2))  # (B,)
+    plain = per_sample.mean()
+    return plain, plain if w is None else (w * per_sample).sum() / w.sum()  # LAV branch_weights
+
+
 def compute_losses(
     output: InteractionNetOutput,
     targets: InteractionNetTargets,
@@ -105,13 +116,15 @@ def compute_losses(
         + config.image_seg_weight * image
         + config.stop_weight * stop
     )
-    planning = weighted = prediction = zero
+    planning = weighted = prediction = branch = zero
     if output.jpp is not None:
-        per_sample = (output.jpp.ego_plan - targets.ego_future).abs().mean(dim=(1, 2))  # (B,)
-        planning = weighted = per_sample.mean()
-        if command is not None and any(w != 1.0 for w in config.plan_branch_weights):
-            w = per_sample.new_tensor(config.plan_branch_weights)[command]  # (B,)
-            weighted = (w * per_sample).sum() / w.sum()  # LAV's branch_weights
+        w = None
+        if command is not None and any(x != 1.0 for x in config.plan_branch_weights):
+            w = output.jpp.ego_plan.new_tensor(config.plan_branch_weights)[command]  # (B,)
+        planning, weighted = _plan_l1(output.jpp.ego_plan, targets.ego_future, w)
+        if output.jpp.ego_branch is not None:  # 0 x branch adds exactly 0 by default
+            branch, branch_weighted = _plan_l1(output.jpp.ego_branch, targets.ego_future, w)
+            weighted = weighted + config.branch_plan_weight * branch_weighted
         gt, mask = prediction_targets(output, targets)  # (B, N, T, 2), (B, N)
         prediction = masked_l1(output.jpp.others_future.flatten(2), gt.flatten(2), mask)
     jpp = weighted + prediction
@@ -126,6 +139,7 @@ def compute_losses(
         planning=planning,
         prediction=prediction,
         perception=perception,
+        branch=branch,
         jpp=jpp,
         total=perception + config.jpp_weight * jpp,
     )

@@ -128,9 +128,12 @@ class Logger:
                 self.tb = None
 
     def log(self, row: dict[str, float | int | str]) -> None:
-        if self.writer is None:
-            self.writer = csv.DictWriter(self.file, fieldnames=list(row))
-            if self.path.stat().st_size == 0:
+        if self.writer is None:  # a resumed log keeps its own columns (older runs had fewer)
+            with self.path.open(encoding="utf-8") as f:
+                head = next(csv.reader(f), None)
+            self.writer = csv.DictWriter(self.file, fieldnames=head or list(row),
+                                         extrasaction="ignore")
+            if head is None:
                 self.writer.writeheader()
         self.writer.writerow({k: row.get(k, "") for k in self.writer.fieldnames})
         self.file.flush()
@@ -146,7 +149,7 @@ class Logger:
 
 
 _TERMS = ("perception", "jpp", "total", "heatmap", "box", "bev_seg", "image_seg", "stop",
-          "planning", "prediction")
+          "planning", "prediction", "branch")
 
 
 def _run_epoch(model, loader, stage, opt, logger, state, bar_desc, quiet, max_batches):
@@ -314,6 +317,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plan-branch-weights", type=float, nargs=6, metavar="W",
                    help="planning L1 weight per command (left right straight follow "
                         "change-left change-right); default uniform, LAV: 5 5 5 1 1 1")
+    p.add_argument("--branch-plan-weight", type=float, metavar="W",
+                   help="also L1 on the commanded branch before refinement (default 0)")
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--val-fraction", type=float, default=0.1)
@@ -347,11 +352,13 @@ def _settings(args: argparse.Namespace) -> tuple[InteractionNetConfig, TrainSett
         config = with_sweeps(config, args.lidar_sweeps)
     if args.ablation:
         config = ablation(config, Ablation(args.ablation))
-    if args.plan_branch_weights is not None:
-        if not all(w > 0 for w in args.plan_branch_weights):
-            raise InputError(f"--plan-branch-weights {args.plan_branch_weights}: give 6 "
-                             "weights > 0")
-        config = replace(config, plan_branch_weights=tuple(args.plan_branch_weights))
+    try:  # the config checks the loss weights
+        if args.plan_branch_weights is not None:
+            config = replace(config, plan_branch_weights=tuple(args.plan_branch_weights))
+        if args.branch_plan_weight is not None:
+            config = replace(config, branch_plan_weight=args.branch_plan_weight)
+    except ValueError as e:
+        raise InputError(f"--plan-branch-weights / --branch-plan-weight: {e}") from None
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     settings = TrainSettings(stages=stages, epochs=epochs, batch_size=args.batch_size,
                              lr=args.lr, val_fraction=args.val_fraction,

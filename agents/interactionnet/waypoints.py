@@ -85,7 +85,7 @@ class EgoPlanner(nn.Module):
         target: torch.Tensor,
         speed: torch.Tensor,
         all_branches: bool = False,
-    ) -> tuple[torch.Tensor | None, torch.Tensor]:
+    ) -> tuple[torch.Tensor | None, torch.Tensor, torch.Tensor]:
         """Plan.
 
         Args:
@@ -96,10 +96,11 @@ class EgoPlanner(nn.Module):
             all_branches: also run the branches that were not commanded.
 
         Returns:
-            the unrefined branches (B, 6, T, 2) or None, and the refined commanded plan
-            (B, T, 2), m (unrefined for lane changes unless ``refine_lane_changes``). Only
-            the commanded branch is needed (and trained), so by default only it runs: one
-            GRU per distinct command in the batch instead of six.
+            the unrefined branches (B, 6, T, 2) or None, the commanded branch before
+            refinement (B, T, 2), and the refined commanded plan (B, T, 2), m (unrefined for
+            lane changes unless ``refine_lane_changes``). Only the commanded branch is
+            needed (and trained), so by default only it runs: one GRU per distinct command
+            in the batch instead of six.
         """
         e = emb  # (B, E)
         if self.speed_embedding is not None:
@@ -122,4 +123,4 @@ class EgoPlanner(nn.Module):
         if not self.refine_lane_changes:  # LAV: lane changes keep the unrefined branch
             lane_change = (command == Behavior.CHANGE_LEFT) | (command == Behavior.CHANGE_RIGHT)
             refined = torch.where(lane_change[:, None, None], plan, refined)
-        return branches, refined
+        return branches, plan, refined

@@ -109,6 +109,32 @@ def test_branch_weights_weight_each_sample_by_its_command():
         replace(TINY, plan_branch_weights=(5.0, 5.0, 5.0, 1.0, 1.0, 0.0))
 
 
+def test_branch_plan_weight_adds_the_commanded_branch_before_refinement():
+    from agents.interactionnet.config import Behavior
+    from agents.interactionnet.losses import compute_losses
+
+    torch.manual_seed(0)
+    model = InteractionNet(TINY).eval()
+    batch, targets = synthetic_batch(TINY, batch_size=2, num_points=1500, num_vehicles=3)
+    batch.command = torch.tensor([int(Behavior.RIGHT), int(Behavior.FOLLOW)])
+    with torch.no_grad():
+        out, plain = model(batch, targets)
+        both = replace(TINY, plan_branch_weights=(5.0, 5.0, 5.0, 1.0, 1.0, 1.0),
+                       branch_plan_weight=2.0)
+        l = compute_losses(out, targets, both, batch.command)
+    assert out.jpp.ego_branch.shape == out.jpp.ego_plan.shape
+    assert (out.jpp.ego_branch - out.jpp.ego_plan).abs().max() > 0  # refinement moved it
+    plan = (out.jpp.ego_plan - targets.ego_future).abs().mean(dim=(1, 2))  # (2,)
+    branch = (out.jpp.ego_branch - targets.ego_future).abs().mean(dim=(1, 2))  # (2,)
+    torch.testing.assert_close(plain.branch, branch.mean())  # logged, out of L_jpp at 0
+    torch.testing.assert_close(plain.jpp, plain.planning + plain.prediction)
+    torch.testing.assert_close(l.branch, branch.mean())
+    want = (5 * plan[0] + plan[1]) / 6 + 2.0 * (5 * branch[0] + branch[1]) / 6
+    torch.testing.assert_close(l.jpp, want + l.prediction)
+    with pytest.raises(ValueError, match="branch_plan_weight"):
+        replace(TINY, branch_plan_weight=-1.0)
+
+
 def test_perception_only_pass_and_parameter_split():
     model = InteractionNet(TINY)
     batch, targets = synthetic_batch(TINY, batch_size=1, num_points=1500)

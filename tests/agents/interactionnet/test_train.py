@@ -75,6 +75,23 @@ def test_resume_continues_the_epoch_count(tiny, data, tmp_path):
     assert lr == pytest.approx(3e-4)  # StepLR: halves after 3 epochs, not yet
 
 
+def test_a_resumed_log_keeps_its_columns(tmp_path):
+    from agents.interactionnet.train import Logger
+
+    (tmp_path / "log.csv").write_text("stage,split,step,planning\njpp,train,1,2.5\n")
+    log = Logger(tmp_path, enabled_tb=False)  # an older run's log: no "branch" column
+    log.log({"stage": "jpp", "split": "train", "step": 2, "planning": 2.0, "branch": 3.0})
+    log.close()
+    rows = (tmp_path / "log.csv").read_text().splitlines()
+    assert rows == ["stage,split,step,planning", "jpp,train,1,2.5", "jpp,train,2,2.0"]
+    (tmp_path / "new").mkdir()
+    fresh = Logger(tmp_path / "new", enabled_tb=False)
+    fresh.log({"stage": "jpp", "step": 1, "branch": 3.0})
+    fresh.close()
+    rows = (tmp_path / "new" / "log.csv").read_text().splitlines()
+    assert rows == ["stage,step,branch", "jpp,1,3.0"]
+
+
 @pytest.mark.parametrize("variant", [Ablation.I, Ablation.II, Ablation.III])
 def test_an_ablation_starts_from_the_full_models_perception(tiny, data, tmp_path, variant):
     out = tmp_path / "full"
@@ -110,9 +127,10 @@ def test_init_refuses_another_preset(tiny, data, tmp_path):
     with pytest.raises(ckpt.CheckpointError, match="another config"):
         ckpt.load_variant(out / "perception.pt", replace(tiny, embed_dim=tiny.embed_dim * 2))
     # a loss-only field may differ: the weights are the same, the next stage weights its loss
-    lav = replace(tiny, plan_branch_weights=(5.0, 5.0, 5.0, 1.0, 1.0, 1.0))
+    lav = replace(tiny, plan_branch_weights=(5.0, 5.0, 5.0, 1.0, 1.0, 1.0),
+                  branch_plan_weight=1.0)
     model = ckpt.load_variant(out / "perception.pt", lav)
-    assert model.config.plan_branch_weights == lav.plan_branch_weights
+    assert model.config == lav
 
 
 def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsys):
@@ -145,6 +163,7 @@ def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsy
     config = ckpt.load(out / "model.pt")["config"]  # LAV's temporal LiDAR, as an option
     assert (config["name"], config["lidar_sweeps"], config["lidar_raw_dim"]) == ("cpu-s3", 3, 7)
     assert list(config["plan_branch_weights"]) == [1.0] * 6  # uniform unless asked
+    assert config["branch_plan_weight"] == 0.0  # the paper's refined-plan loss alone
     (out / "last.pt").write_bytes(b"garbage")
     with pytest.raises(SystemExit) as e:
         main(["--stage", "perception", "--data", str(data), "--out", str(out), "--resume"])
@@ -161,6 +180,7 @@ def test_cli_runs_a_stage_and_refuses_a_corrupt_checkpoint(data, tmp_path, capsy
         (["--stage", "perception", "--lidar-sweeps", "0"], "give 1 to 8 slices"),
         (["--stage", "perception", "--plan-branch-weights", "5", "5", "5", "1", "1", "0"],
          "give 6 weights > 0"),
+        (["--stage", "perception", "--branch-plan-weight", "-1"], "give a weight >= 0"),
     ],
 )
 def test_cli_bad_input_is_one_line_exit_2(data, tmp_path, capsys, argv, words):

@@ -38,13 +38,15 @@ def test_ego_planner_selects_the_commanded_branch(config):
     emb = torch.randn(b, config.embed_dim)
     command = torch.tensor([0, 3, 3, 5])
     target, speed = torch.randn(b, 2) * 20, torch.rand(b) * 8
-    branches, plan = planner(emb, command, target, speed, all_branches=True)
+    branches, branch, plan = planner(emb, command, target, speed, all_branches=True)
     assert branches.shape == (b, 6, t, 2) and plan.shape == (b, t, 2)
-    none, fast = planner(emb, command, target, speed)
+    torch.testing.assert_close(branch, branches[torch.arange(b), command])  # before refining
+    none, fast_branch, fast = planner(emb, command, target, speed)
     assert none is None
     torch.testing.assert_close(fast, plan)  # running only the commanded branch is the same
+    torch.testing.assert_close(fast_branch, branch)
     # Each sample depends on its own command only.
-    _, other = planner(emb, torch.tensor([1, 3, 3, 5]), target, speed)
+    _, _, other = planner(emb, torch.tensor([1, 3, 3, 5]), target, speed)
     torch.testing.assert_close(other[1:], plan[1:])
     assert (other[0] - plan[0]).abs().max() > 0
 
@@ -53,9 +55,9 @@ def test_refinement_uses_the_target_not_the_speed_by_default():
     planner = EgoPlanner(TINY)
     assert not TINY.planner_speed_input and planner.speed_embedding is None
     emb, cmd = torch.randn(1, TINY.embed_dim), torch.tensor([3])
-    _, a = planner(emb, cmd, torch.tensor([[20.0, 0.0]]), torch.tensor([5.0]))
-    _, b = planner(emb, cmd, torch.tensor([[20.0, 15.0]]), torch.tensor([5.0]))
-    _, c = planner(emb, cmd, torch.tensor([[20.0, 0.0]]), torch.tensor([0.0]))
+    _, _, a = planner(emb, cmd, torch.tensor([[20.0, 0.0]]), torch.tensor([5.0]))
+    _, _, b = planner(emb, cmd, torch.tensor([[20.0, 15.0]]), torch.tensor([5.0]))
+    _, _, c = planner(emb, cmd, torch.tensor([[20.0, 0.0]]), torch.tensor([0.0]))
     assert (a - b).abs().max() > 0
     torch.testing.assert_close(a, c)  # the measured speed is no input of the plan
 
@@ -63,8 +65,8 @@ def test_refinement_uses_the_target_not_the_speed_by_default():
 def test_the_speed_switch_feeds_the_measured_speed():
     planner = EgoPlanner(replace(TINY, planner_speed_input=True))
     emb, cmd, target = torch.randn(1, TINY.embed_dim), torch.tensor([3]), torch.randn(1, 2)
-    _, a = planner(emb, cmd, target, torch.tensor([5.0]))
-    _, c = planner(emb, cmd, target, torch.tensor([0.0]))
+    _, _, a = planner(emb, cmd, target, torch.tensor([5.0]))
+    _, _, c = planner(emb, cmd, target, torch.tensor([0.0]))
     assert (a - c).abs().max() > 0
 
 
@@ -72,10 +74,10 @@ def test_lane_changes_keep_the_unrefined_branch_as_in_lav():
     planner = EgoPlanner(TINY)
     emb, target, speed = torch.randn(2, TINY.embed_dim), torch.randn(2, 2), torch.rand(2)
     command = torch.tensor([4, 3])  # change left, follow
-    branches, plan = planner(emb, command, target, speed, all_branches=True)
+    branches, _, plan = planner(emb, command, target, speed, all_branches=True)
     torch.testing.assert_close(plan[0], branches[0, 4])  # lane change: the branch itself
     assert (plan[1] - branches[1, 3]).abs().max() > 0  # follow: refined
     refining = EgoPlanner(replace(TINY, refine_lane_changes=True))
     refining.load_state_dict(planner.state_dict())
-    _, plan2 = refining(emb, command, target, speed)
+    _, _, plan2 = refining(emb, command, target, speed)
     assert (plan2[0] - branches[0, 4]).abs().max() > 0
