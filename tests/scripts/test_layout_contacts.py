@@ -91,5 +91,12 @@ def test_cli_on_a_run_of_the_smoke_suite(tmp_path, capsys):
     assert out[-1].startswith("all runs: 1 layout contacts")
     assert out[-1].endswith(f"ego centre on a lane {int(on)}, off every lane {int(not on)}; "
                             "right of the route 0, left 1")
+    assert lc.main([str(tmp_path / "run"), "--kind", "vehicle"]) == 0  # the other event
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].endswith("1 vehicle contacts") and out[1].split()[4] == "vehicle"
+    assert float(out[1].split()[5]) == pytest.approx(0.0, abs=0.1)  # on the route's plan
+    assert out[-1].startswith("all runs: 1 vehicle contacts")
+    assert lc.main([str(tmp_path / "run"), "--kind", "pedestrian"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1].startswith("all runs: 0 pedestrian contacts")
     assert lc.main([str(tmp_path / "nothing")]) == 2
     assert "no results.json" in capsys.readouterr().err
