@@ -7,7 +7,8 @@ Runs ``InteractionNetAgent`` (the shipped checkpoint, or ``--checkpoint``) in th
 ``ib-eval`` uses, for ``--game-s`` simulated seconds, and samples the controller once per
 game second: the ego speed, the behaviour command (``cmd``) and the GNSS target (``target``,
 the ego frame of the detections, m), the plan's last waypoint in that frame (``plan_end``,
-as the model planned it at its last camera frame), the plan's desired speed, the
+as the model planned it at its last camera frame), the controller's preview point
+(``aim``, same frame) and steer, the plan's desired speed, the
 stop reason (none, plan, stop head, collision, pedestrian), for a stop which detection
 caused it, and with the approach rule (``--set approach_decel=2``) the speed cap of a
 predicted hit (``cap``). ``--set FIELD=NUMBER ...`` replaces fields of the controller's
@@ -145,7 +146,8 @@ class ProbeAgent(InteractionNetAgent):
                    "pose": [float(v) for v in pose],
                    "target": [round(float(v), 1) for v in _to_ego(self.target, pose)],
                    "plan_w": np.asarray(self.plan, dtype=float).tolist(),
-                   "plan_end": [round(float(v), 1) for v in plan.plan[-1]]}
+                   "plan_end": [round(float(v), 1) for v in plan.plan[-1]],
+                   "aim": [round(v, 1) for v in d.aim_point], "steer": round(control.steer, 2)}
             if math.isfinite(d.speed_cap):  # approach rule: a hit ahead caps the speed
                 row["cap"] = round(d.speed_cap, 2)
             if d.collision_with >= 0:

@@ -13,8 +13,9 @@
    detected pedestrian in the planned path (a static box: one frame shows no walking speed).
 3. Otherwise two windowed PIDs: lateral on the angle to a preview point, the waypoint of
    maximum curvature (paper) within a look-ahead window, falling back to LAV's per-command
-   aim index when the plan is straight; longitudinal on LAV's desired speed (mean step length
-   x rate x speed ratio), with LAV's brake, clip and throttle rules.
+   aim index when the plan is straight (or, with ``preview_m > 0``, an option, the point
+   that far along the plan, as pure pursuit aims); longitudinal on LAV's desired speed
+   (mean step length x rate x speed ratio), with LAV's brake, clip and throttle rules.
 
 Frames: ego frame x forward, y right (m); ``steer > 0`` steers right (CARLA).
 """
@@ -243,10 +244,15 @@ class CollisionAwareController:
         return math.sqrt(2.0 * cfg.approach_decel * max(room, 0.0))
 
     def preview_point(self, plan: np.ndarray, command: int) -> tuple[int, float]:
-        """(waypoint index, curvature) of the preview point: max curvature, else LAV's."""
+        """(waypoint index, curvature) of the preview point: max curvature, else LAV's; with
+        ``preview_m`` the first waypoint at least that far along the path."""
         cfg = self.config
         path = np.concatenate([np.zeros((1, 2)), plan], axis=0)  # (T+1, 2), index 0 = ego
         kappa = menger_curvature(path)[1:]  # (T,) at each waypoint
+        if cfg.preview_m > 0:
+            arc = np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))  # (T,) m
+            i = int(np.searchsorted(arc, cfg.preview_m)) if arc[-1] >= cfg.preview_m else -1
+            return i % len(plan), float(kappa[i])
         lo, hi = cfg.curvature_window
         hi = min(hi, len(plan) - 2)
         steps = np.linalg.norm(np.diff(path, axis=0), axis=1)

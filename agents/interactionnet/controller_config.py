@@ -47,6 +47,11 @@ class ControllerConfig:
             ``approach_tolerance`` (m/s) [ours: so that it closes up to a queue].
         approach_buffer: m kept free before the last clear waypoint [ours].
         approach_tolerance: m/s over the cap before it brakes [ours].
+        preview_m: 0 (default): the preview point is the waypoint of maximum curvature
+            [paper]. Above 0 (m): it is the plan's point that far along the plan's path from
+            the ego (the last waypoint if the plan is shorter), as pure pursuit aims [ours:
+            a plan that runs straight to a sharp corner has its maximum curvature at the
+            corner, which lies straight ahead, so the paper's rule steers straight at it].
     """
 
     turn: PIDGains = LAV_TURN
@@ -73,9 +78,10 @@ class ControllerConfig:
     approach_decel: float = 0.0
     approach_buffer: float = 2.0
     approach_tolerance: float = 0.5
+    preview_m: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("approach_decel", "approach_buffer", "approach_tolerance"):
+        for name in ("approach_decel", "approach_buffer", "approach_tolerance", "preview_m"):
             if not float(getattr(self, name)) >= 0.0:
                 raise ValueError(f"ControllerConfig.{name} must be >= 0; got "
                                  f"{getattr(self, name)!r}")

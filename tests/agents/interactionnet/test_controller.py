@@ -152,6 +152,27 @@ def test_preview_point_is_the_waypoint_of_maximum_curvature():
     assert ctrl.preview_point(_straight(), 4) == (6, 0.0)
 
 
+def test_preview_m_aims_past_a_sharp_corner_that_max_curvature_aims_at():
+    # 3 m straight at 0.5 m a step, then a right angle: 8.5 m to the right (the probe's
+    # plans at a junction, docs/interactionnet.md).
+    plan = np.array([(0.5 * (i + 1), 0.0) for i in range(6)]
+                    + [(3.0, 0.5 * (i + 1)) for i in range(T - 6 - 3)] + [(3.0, 7.5)] * 3)
+    paper = CollisionAwareController()
+    i, _ = paper.preview_point(plan, 1)
+    assert tuple(plan[i]) == (3.0, 0.0)  # the corner: dead ahead, so no steering
+    _, debug = paper.step(_plan(plan=plan), 3.0, 1)
+    assert debug.angle == pytest.approx(0.0)
+    pursuit = CollisionAwareController(ControllerConfig(preview_m=5.0))
+    i, _ = pursuit.preview_point(plan, 1)
+    assert tuple(plan[i]) == (3.0, 2.0)  # 3 m + 2 m along the path
+    _, debug = pursuit.step(_plan(plan=plan), 3.0, 1)
+    assert debug.angle == pytest.approx(math.degrees(math.atan2(2.0, 3.0)) / 90)  # right
+    far = CollisionAwareController(ControllerConfig(preview_m=50.0))
+    assert far.preview_point(plan, 1)[0] == T - 1  # the plan is shorter: its last point
+    with pytest.raises(ValueError, match="preview_m"):
+        ControllerConfig(preview_m=-1.0)
+
+
 def test_drives_from_a_model_output():
     model = InteractionNet(TINY).eval()
     batch, targets = synthetic_batch(TINY, batch_size=2, num_points=1500, num_vehicles=3)
