@@ -107,29 +107,46 @@ def config_overrides(items: list[str]) -> dict[str, object]:
 
 
 def controller_config(fields: dict[str, object]) -> ControllerConfig:
-    """A ControllerConfig with the numeric / boolean ``fields`` replaced (from JSON).
+    """A ControllerConfig with the ``fields`` replaced (values from JSON).
 
-    Only fields whose default is a number or a bool can be set this way (not the PID gains
-    or the per-command tuples), and each value must have the default's type (an int is
-    accepted for a float).
+    A field whose default is a number or a bool takes a value of the default's type (an int
+    is accepted for a float). A field whose default is a tuple of numbers (the per-command
+    tuples, ``curvature_window``, ``ego_size``) takes a list of as many, each of the type of
+    the default's items; the PID gains cannot be set this way. The same shapes as
+    ``config_overrides`` reads from ``--set``.
 
     Raises:
-        ValueError: an unknown field, a value of the wrong type or out of range (one line).
+        ValueError: an unknown field, a value of the wrong type, length or range (one line).
     """
     base = ControllerConfig()
     out: dict[str, object] = {}
     for key, value in fields.items():
         default = getattr(base, key, None)  # methods and gains fail the type test
-        if not isinstance(default, (bool, int, float)):
-            raise ValueError(f"ControllerConfig has no numeric field {key!r}")
-        if isinstance(default, bool):
-            ok = isinstance(value, bool)
-        elif isinstance(default, int):
-            ok = isinstance(value, int) and not isinstance(value, bool)
+        if isinstance(default, tuple) and all(_scalar(d) for d in default):
+            if not (isinstance(value, (list, tuple)) and len(value) == len(default)):
+                raise ValueError(f"ControllerConfig.{key} must be a list of {len(default)} "
+                                 f"numbers; got {value!r}")
+            out[key] = tuple(_checked(key, d, v) for d, v in zip(default, value))
+        elif _scalar(default):
+            out[key] = _checked(key, default, value)
         else:
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if not ok:
-            kind = {bool: "a bool", int: "an int"}.get(type(default), "a number")
-            raise ValueError(f"ControllerConfig.{key} must be {kind}; got {value!r}")
-        out[key] = float(value) if isinstance(default, float) else value
+            raise ValueError(f"ControllerConfig has no numeric field {key!r}")
     return dataclasses.replace(base, **out)
+
+
+def _scalar(value: object) -> bool:
+    return isinstance(value, (bool, int, float))
+
+
+def _checked(key: str, default: object, value: object) -> object:
+    """``value`` as the type of ``default`` (bool, int or float), or ValueError."""
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+    elif isinstance(default, int):
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    else:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if not ok:
+        kind = {bool: "a bool", int: "an int"}.get(type(default), "a number")
+        raise ValueError(f"ControllerConfig.{key} must be {kind}; got {value!r}")
+    return float(value) if isinstance(default, float) else value

@@ -256,7 +256,14 @@ def test_controller_config_checks_its_approach_fields():
 
     assert controller_config({"approach_decel": 2}).approach_decel == 2.0
     assert controller_config({"collision_steps": 12}).collision_steps == 12
+    # tuples from JSON lists, as --set reads them (config_overrides)
+    assert controller_config({"curvature_window": [1, 19]}).curvature_window == (1, 19)
+    ratio = controller_config({"speed_ratio": [1, 1, 1, 0.5, 1, 1]}).speed_ratio
+    assert ratio == (1.0, 1.0, 1.0, 0.5, 1.0, 1.0) and all(type(r) is float for r in ratio)
     for fields, words in [({"approach_decel": -1.0}, "must be >= 0"),
+                          ({"curvature_window": [1]}, "must be a list of 2 numbers"),
+                          ({"curvature_window": 3}, "must be a list of 2 numbers"),
+                          ({"aim_index": [4, 4, 4, 3.5, 6, 6]}, "aim_index must be an int"),
                           ({"collision_steps": 1.5}, "must be an int"),
                           ({"check_pedestrians": 1}, "must be a bool"),
                           ({"turn": 1.0}, "no numeric field 'turn'"),
