@@ -21,7 +21,6 @@ Exit codes: 0 done; 2 bad input (data, checkpoint, arguments), one line, no trac
 from __future__ import annotations
 
 import argparse
-import csv
 import enum
 import os
 import sys
@@ -39,6 +38,7 @@ from .config import PRESETS, Ablation, InteractionNetConfig, ablation, with_swee
 from .dataset import InteractionNetDataset, collate_fn, route_split
 from .losses import LossTerms
 from .model import InteractionNet
+from .train_log import Logger
 
 PROG = "ib-train"
 
@@ -105,47 +105,13 @@ def set_mode(model: InteractionNet, stage: Stage, train: bool) -> None:
                 module.eval()
 
 
+STAGE_TERM = {Stage.PERCEPTION: "perception", Stage.JPP: "jpp", Stage.JOINT: "total"}
+"""The LossTerms field each stage minimises: L_per, L_jpp or L."""
+
+
 def stage_loss(losses: LossTerms, stage: Stage) -> torch.Tensor:
-    """The loss a stage minimises: L_per, L_jpp or L."""
-    return {Stage.PERCEPTION: losses.perception, Stage.JPP: losses.jpp,
-            Stage.JOINT: losses.total}[stage]
-
-
-class Logger:
-    """CSV (always) and TensorBoard (when installed) scalars."""
-
-    def __init__(self, out: Path, enabled_tb: bool = True) -> None:
-        self.path = out / "log.csv"
-        self.file = self.path.open("a", newline="", encoding="utf-8")
-        self.writer: csv.DictWriter | None = None
-        self.tb = None
-        if enabled_tb:
-            try:
-                from torch.utils.tensorboard import SummaryWriter
-
-                self.tb = SummaryWriter(str(out / "tb"))
-            except ImportError:
-                self.tb = None
-
-    def log(self, row: dict[str, float | int | str]) -> None:
-        if self.writer is None:  # a resumed log keeps its own columns (older runs had fewer)
-            with self.path.open(encoding="utf-8") as f:
-                head = next(csv.reader(f), None)
-            self.writer = csv.DictWriter(self.file, fieldnames=head or list(row),
-                                         extrasaction="ignore")
-            if head is None:
-                self.writer.writeheader()
-        self.writer.writerow({k: row.get(k, "") for k in self.writer.fieldnames})
-        self.file.flush()
-        if self.tb is not None:
-            for k, v in row.items():
-                if isinstance(v, float):
-                    self.tb.add_scalar(f"{row['stage']}/{row['split']}/{k}", v, int(row["step"]))
-
-    def close(self) -> None:
-        self.file.close()
-        if self.tb is not None:
-            self.tb.close()
+    """The loss a stage minimises."""
+    return getattr(losses, STAGE_TERM[stage])
 
 
 _TERMS = ("perception", "jpp", "total", "heatmap", "box", "bev_seg", "image_seg", "stop",
@@ -269,9 +235,9 @@ def train(config: InteractionNetConfig, data: Path, out: Path, settings: TrainSe
                     logger.log({"stage": stage.value, "split": "val", "epoch": epoch,
                                 "step": state["step"], **{t: va[t] for t in _TERMS}})
                 if not quiet:
-                    print(f"{PROG}: {desc}: train {stage_loss_name(stage)} "
-                          f"{tr[stage_loss_name(stage)]:.4f}" + (
-                              f", val {va[stage_loss_name(stage)]:.4f}" if va else "")
+                    print(f"{PROG}: {desc}: train {STAGE_TERM[stage]} "
+                          f"{tr[STAGE_TERM[stage]]:.4f}" + (
+                              f", val {va[STAGE_TERM[stage]]:.4f}" if va else "")
                           + f" ({row['wall_s']:.1f} s)", file=sys.stderr)
                 payload.update(model=model.state_dict(), stage=stage.value, epoch=epoch + 1,
                                step=state["step"], optimizer=opt.state_dict(),
@@ -290,11 +256,6 @@ def train(config: InteractionNetConfig, data: Path, out: Path, settings: TrainSe
     final = out / "model.pt"
     ckpt.save(final, ckpt.export(payload))
     return final
-
-
-def stage_loss_name(stage: Stage) -> str:
-    """The LossTerms field a stage minimises."""
-    return {Stage.PERCEPTION: "perception", Stage.JPP: "jpp", Stage.JOINT: "total"}[stage]
 
 
 class _Parser(argparse.ArgumentParser):

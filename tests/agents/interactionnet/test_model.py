@@ -86,18 +86,27 @@ def test_losses_are_combined_as_the_paper_writes():
     assert all(v > 0 for v in l.as_floats().values())
 
 
-def test_branch_weights_weight_each_sample_by_its_command():
+LAV_WEIGHTS = (5.0, 5.0, 5.0, 1.0, 1.0, 1.0)
+
+
+def _two_commands(first: str, **loss_fields):
+    """A 2-sample batch commanded ``first`` and FOLLOW through a fresh TINY model: its output,
+    the default losses and those of TINY with ``loss_fields``."""
     from agents.interactionnet.config import Behavior
     from agents.interactionnet.losses import compute_losses
 
     torch.manual_seed(0)
     model = InteractionNet(TINY).eval()
     batch, targets = synthetic_batch(TINY, batch_size=2, num_points=1500, num_vehicles=3)
-    batch.command = torch.tensor([int(Behavior.LEFT), int(Behavior.FOLLOW)])
+    batch.command = torch.tensor([int(Behavior[first]), int(Behavior.FOLLOW)])
     with torch.no_grad():
         out, plain = model(batch, targets)
-        lav = replace(TINY, plan_branch_weights=(5.0, 5.0, 5.0, 1.0, 1.0, 1.0))
-        weighted = compute_losses(out, targets, lav, batch.command)
+        other = compute_losses(out, targets, replace(TINY, **loss_fields), batch.command)
+    return out, targets, plain, other
+
+
+def test_branch_weights_weight_each_sample_by_its_command():
+    out, targets, plain, weighted = _two_commands("LEFT", plan_branch_weights=LAV_WEIGHTS)
     err = (out.jpp.ego_plan - targets.ego_future).abs().mean(dim=(1, 2))  # (2,) per sample
     torch.testing.assert_close(plain.planning, err.mean())  # uniform: the plain L1
     torch.testing.assert_close(plain.jpp, plain.planning + plain.prediction)
@@ -110,18 +119,8 @@ def test_branch_weights_weight_each_sample_by_its_command():
 
 
 def test_branch_plan_weight_adds_the_commanded_branch_before_refinement():
-    from agents.interactionnet.config import Behavior
-    from agents.interactionnet.losses import compute_losses
-
-    torch.manual_seed(0)
-    model = InteractionNet(TINY).eval()
-    batch, targets = synthetic_batch(TINY, batch_size=2, num_points=1500, num_vehicles=3)
-    batch.command = torch.tensor([int(Behavior.RIGHT), int(Behavior.FOLLOW)])
-    with torch.no_grad():
-        out, plain = model(batch, targets)
-        both = replace(TINY, plan_branch_weights=(5.0, 5.0, 5.0, 1.0, 1.0, 1.0),
-                       branch_plan_weight=2.0)
-        l = compute_losses(out, targets, both, batch.command)
+    out, targets, plain, l = _two_commands("RIGHT", plan_branch_weights=LAV_WEIGHTS,
+                                           branch_plan_weight=2.0)
     assert out.jpp.ego_branch.shape == out.jpp.ego_plan.shape
     assert (out.jpp.ego_branch - out.jpp.ego_plan).abs().max() > 0  # refinement moved it
     plan = (out.jpp.ego_plan - targets.ego_future).abs().mean(dim=(1, 2))  # (2,)
