@@ -101,8 +101,9 @@ class AgentSettings:
         threads: torch threads of the agent's process (``torch.set_num_threads``); 1, so
             that ``ib-eval --workers N`` on N cores does not oversubscribe them.
         controller: the collision-aware controller's parameters; the JSON key
-            ``controller`` is an object of numeric ``ControllerConfig`` fields to replace,
-            e.g. ``{"approach_decel": 2.0}``.
+            ``controller`` is an object of ``ControllerConfig`` fields to replace (numbers,
+            bools, lists for the tuple fields; :func:`controller_config`), e.g.
+            ``{"approach_decel": 2.0}``.
         navigator: fields of the command rule (:class:`NavigatorConfig`) that replace the
             rule read from the checkpoint's card (:func:`navigator_config`), e.g.
             ``{"hold_turns": true}``; empty: the card's rule.

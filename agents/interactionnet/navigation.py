@@ -47,11 +47,20 @@ class NavigatorConfig:
     hold_turns: bool = False
     hold_exit_m: float = 0.0
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.hold_turns, bool):
+            raise ValueError("hold_turns must be true or false")
+        for name, bound in (("reach_m", "> 0"), ("window_m", "> 0"), ("hold_exit_m", ">= 0")):
+            value = getattr(self, name)  # hold_exit_m 0: no hold past the junction
+            number = (isinstance(value, (int, float)) and not isinstance(value, bool)
+                      and math.isfinite(value))
+            if not number or not (value >= 0 if bound == ">= 0" else value > 0):
+                raise ValueError(f"{name} must be a number {bound}")
 
 
 def navigator_fields(fields: Any) -> tuple[tuple[str, Any], ...]:
     """``NavigatorConfig`` fields to replace, from a JSON object (the agent config's
-    ``navigator`` key), checked field by field.
+    ``navigator`` key); ``NavigatorConfig`` checks their types and ranges.
 
     Raises:
         ValueError: not an object, an unknown field, or a value of the wrong type or range.
@@ -59,21 +68,11 @@ def navigator_fields(fields: Any) -> tuple[tuple[str, Any], ...]:
     if not isinstance(fields, dict):
         raise ValueError("must be an object of NavigatorConfig fields")
     known = [f.name for f in fields_of(NavigatorConfig)]
-    out = []
-    for name, value in fields.items():
+    for name in fields:
         if name not in known:
             raise ValueError(f"unknown field {name!r} (known: {', '.join(known)})")
-        if name == "hold_turns":
-            if not isinstance(value, bool):
-                raise ValueError("hold_turns must be true or false")
-        else:
-            bound = ">= 0" if name == "hold_exit_m" else "> 0"  # 0 m: no hold past the junction
-            number = (isinstance(value, (int, float)) and not isinstance(value, bool)
-                      and math.isfinite(value))
-            if not number or not (value >= 0 if bound == ">= 0" else value > 0):
-                raise ValueError(f"{name} must be a number {bound}")
-        out.append((name, value))
-    return tuple(out)
+    NavigatorConfig(**fields)
+    return tuple(fields.items())
 
 
 JUNCTION_OPTIONS = (1, 2, 3)

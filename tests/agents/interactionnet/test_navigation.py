@@ -5,9 +5,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from agents.interactionnet.config import Behavior
-from agents.interactionnet.navigation import RouteNavigator, behavior, compass_to_yaw, to_ego
+from agents.interactionnet.navigation import (
+    NavigatorConfig,
+    RouteNavigator,
+    behavior,
+    compass_to_yaw,
+    to_ego,
+)
 
 
 def test_navigator_pops_reached_points_and_returns_the_next():
@@ -68,3 +75,13 @@ def test_hold_exit_keeps_the_command_a_set_distance_past_the_junction():
     assert [nav.step(p)[1] for p in where] == [1, 1, 1, 1, 4]
     plain = RouteNavigator(pts, cmds, NavigatorConfig(hold_turns=True))  # hold_exit_m 0
     assert [plain.step(p)[1] for p in where] == [1, 1, 4, 4, 4]
+
+
+def test_navigator_config_checks_its_own_fields():
+    assert NavigatorConfig(reach_m=10, hold_exit_m=0).reach_m == 10  # ints are numbers
+    for fields, words in [({"reach_m": 0.0}, "reach_m must be a number > 0"),
+                          ({"window_m": float("inf")}, "window_m must be a number > 0"),
+                          ({"hold_exit_m": -0.5}, "hold_exit_m must be a number >= 0"),
+                          ({"hold_turns": "yes"}, "hold_turns must be true or false")]:
+        with pytest.raises(ValueError, match=words):
+            NavigatorConfig(**fields)
