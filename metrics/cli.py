@@ -3,6 +3,7 @@
 Usage::
 
     ib-report RUN_DIR... [--out leaderboard.csv]
+    ib-report --rewrite RUN_DIR...
     ib-report --rescore FILE.json [--profile lb1|longest6|lb2|lb21] [--per-km FORMULA]
               [--messages-only]
 
@@ -18,6 +19,7 @@ from typing import NoReturn
 
 from metrics.aggregate import LEGACY, PerKmFormula
 from metrics.io.leaderboard_json import LeaderboardFormatError
+from metrics.io.run import read_run, rewrite_run
 from metrics.profiles import PROFILE_NAMES, UnknownProfileError, get_profile
 from metrics.report import format_rescore, merge_runs, rescore, write_leaderboard
 
@@ -60,6 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="re-score an ib-eval file from its messages, as a CARLA file",
     )
+    p.add_argument(
+        "--rewrite",
+        action="store_true",
+        help="write each RUN_DIR's files again from its results.json (the records are kept;"
+        " routes.csv, summary.csv and tables.csv take the current format), no leaderboard",
+    )
     return p
 
 
@@ -80,7 +88,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             choices = ", ".join([f.value for f in PerKmFormula] + ["legacy"])
             return _fail(f"unknown --per-km formula {args.per_km!r}; choose one of: {choices}")
         if args.rescore:
-            if args.run_dirs:
+            if args.run_dirs or args.rewrite:
                 return _fail("give either RUN_DIR... or --rescore FILE.json, not both")
             report = rescore(args.rescore, args.profile, formula, args.messages_only)
             print(format_rescore(report))
@@ -89,6 +97,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _fail("nothing to do: give RUN_DIR... or --rescore FILE.json")
         if args.profile is not None:
             return _fail("--profile applies to --rescore only; runs keep their own profile")
+        if args.rewrite:
+            for run_dir in args.run_dirs:  # every directory readable before any is written
+                read_run(run_dir)
+            for run_dir in args.run_dirs:
+                meta = rewrite_run(run_dir)
+                print(f"rewrote {run_dir} ({meta.agent} on {meta.suite})")
+            return 0
         rows = merge_runs(args.run_dirs)
         for path in write_leaderboard(args.out, rows):
             print(f"wrote {path}")

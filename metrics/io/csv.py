@@ -47,6 +47,8 @@ SUMMARY_COLUMNS: tuple[str, ...] = (
     "profile",
     "repetitions",
     "routes",
+    "records",
+    "complete",
     "ds_mean",
     "ds_std",
     "rc_mean",
@@ -57,7 +59,10 @@ SUMMARY_COLUMNS: tuple[str, ...] = (
     "offroad_pct",
     *EXTRA_COLUMNS,
 )
-"""summary.csv header; the std columns are over repetitions."""
+"""summary.csv header. ``routes`` is routes per repetition, ``records`` the route records
+written so far and ``complete`` 1 when all ``routes x repetitions`` are written (0 for a run
+stopped early, whose missing records count as zeros in the means, as the leaderboard counts
+them); the std columns are over repetitions."""
 
 _FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
 
@@ -118,10 +123,16 @@ def summary_row(
     profile: str,
     repetitions: int,
     routes: int,
+    records: int,
     scores: GlobalScores,
     reps: RepetitionStats,
 ) -> list[Any]:
-    """One summary.csv row, in :data:`SUMMARY_COLUMNS` order."""
+    """One summary.csv row, in :data:`SUMMARY_COLUMNS` order.
+
+    Args:
+        routes: routes per repetition.
+        records: route records written (``routes * repetitions`` when the run is complete).
+    """
     per_km = dict(scores.per_km)
     extras = dict(scores.extras)
     return [
@@ -130,6 +141,8 @@ def summary_row(
         profile,
         repetitions,
         routes,
+        records,
+        records >= routes * repetitions,
         reps.ds[0],
         reps.ds[1],
         reps.rc[0],

@@ -26,6 +26,7 @@ from metrics.io.csv import summary_row, write_routes_csv, write_summary_csv
 from metrics.io.leaderboard_json import (
     LeaderboardFormatError,
     RunMeta,
+    load_checkpoint_json,
     read_results,
     write_checkpoint,
 )
@@ -82,6 +83,7 @@ def write_run(
         profile=prof.name,
         repetitions=repetitions,
         routes=routes,
+        records=len(results),
         scores=global_scores(scored, total_routes, keys=ALL_KEYS),
         reps=repetition_stats(scored, routes),
     )
@@ -100,3 +102,19 @@ def read_run(out_dir: str | os.PathLike[str]) -> tuple[list[RouteResult], RunMet
     if not path.is_file():
         raise LeaderboardFormatError(f"{out_dir}: no {RESULTS_JSON}; is this a run directory?")
     return read_results(path)
+
+
+def rewrite_run(out_dir: str | os.PathLike[str]) -> RunMeta:
+    """Write every file of a run directory again from its ``results.json``: the records,
+    their metadata and the sensor list are kept, and the derived files take the current
+    format (after an upgrade that adds a column, for example). Returns the run's metadata.
+
+    Raises:
+        LeaderboardFormatError: no readable ``results.json`` of ours in ``out_dir``.
+    """
+    results, meta = read_run(out_dir)
+    sensors = load_checkpoint_json(Path(out_dir) / RESULTS_JSON).get("sensors") or []
+    write_run(out_dir, results, agent=meta.agent, suite=meta.suite, profile=meta.profile,
+              repetitions=meta.repetitions, total_routes=meta.total_routes,
+              sensors=[str(s) for s in sensors])
+    return meta

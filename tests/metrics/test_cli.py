@@ -96,3 +96,31 @@ def test_bad_input_one_line_exit_2(tmp_path, args, needle):
     assert proc.stdout == ""
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr
+
+
+def test_rewrite_gives_old_runs_the_current_format(run_dir, tmp_path):
+    """--rewrite: summary.csv of an older format gets its new columns; records unchanged."""
+    summary = run_dir / "summary.csv"
+    header, row = summary.read_text().splitlines()
+    cols, cells = header.split(","), row.split(",")
+    old = [i for i, c in enumerate(cols) if c not in ("records", "complete")]
+    summary.write_text(",".join(cols[i] for i in old) + "\n" + ",".join(cells[i] for i in old)
+                       + "\n")  # the format before the two columns
+    results = (run_dir / "results.json").read_text()
+    proc = _cli("--rewrite", run_dir)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == f"rewrote {run_dir} (expert on longest6-like)\n"
+    assert summary.read_text().splitlines() == [header, row]
+    assert (run_dir / "results.json").read_text() == results
+    assert not (tmp_path / "leaderboard.csv").exists()
+    named = dict(zip(cols, cells))
+    assert (named["records"], named["complete"]) == ("3", "0")  # 3 of 4 written
+
+
+def test_rewrite_checks_every_dir_first(run_dir, tmp_path):
+    before = (run_dir / "summary.csv").read_text()
+    (run_dir / "summary.csv").write_text("stale\n")
+    proc = _cli("--rewrite", run_dir, tmp_path / "nothing")
+    assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1
+    assert "nothing" in proc.stderr and "run directory" in proc.stderr
+    assert (run_dir / "summary.csv").read_text() == "stale\n" != before  # untouched

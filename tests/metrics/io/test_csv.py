@@ -31,8 +31,8 @@ def test_route_columns_exact():
 def test_summary_columns_exact():
     per_km = tuple(f"{k}_per_km" for k in KEYS if k != "outside_route_lanes")
     assert SUMMARY_COLUMNS == (
-        "agent", "suite", "profile", "repetitions", "routes", "ds_mean", "ds_std", "rc_mean",
-        "rc_std", "is_mean", "is_std", *per_km, "offroad_pct", *EXTRAS)
+        "agent", "suite", "profile", "repetitions", "routes", "records", "complete", "ds_mean",
+        "ds_std", "rc_mean", "rc_std", "is_mean", "is_std", *per_km, "offroad_pct", *EXTRAS)
 
 
 def test_rows_match_headers(lb1_case):
@@ -43,8 +43,9 @@ def test_rows_match_headers(lb1_case):
     assert named["collisions_vehicle"] == 2 and named["is"] == s.is_
     assert named["km_driven"] == 1.0
     srow = summary_row(agent="a", suite="s", profile="lb1", repetitions=1, routes=1,
-                       scores=global_scores([s]), reps=repetition_stats([s]))
+                       records=1, scores=global_scores([s]), reps=repetition_stats([s]))
     assert len(srow) == len(SUMMARY_COLUMNS)
+    assert dict(zip(SUMMARY_COLUMNS, csv_text([srow]).strip().split(",")))["complete"] == "1"
 
 
 def test_formula_injection_neutralised():

@@ -24,6 +24,11 @@ def test_write_run_files_and_resume(tmp_path, route, lb1_case):
     # (22.68 + 50 + 0 for the missing route) / 3
     assert float(summary["ds_mean"]) == pytest.approx((22.68 + 50) / 3)
     assert summary["routes"] == "3" and float(summary["ds_std"]) == 0.0
+    assert (summary["records"], summary["complete"]) == ("2", "0")  # stopped early: flagged
+    write_run(tmp_path, [*results, route("2")], agent="expert", suite="town05-short",
+              profile="lb1", repetitions=1, total_routes=3)
+    summary = next(csv.DictReader((tmp_path / "summary.csv").open()))
+    assert (summary["records"], summary["complete"]) == ("3", "1")
 
 
 def test_bad_arguments(tmp_path, route):
