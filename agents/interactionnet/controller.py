@@ -4,7 +4,9 @@
    aligned (step t of one against step t of the other), with oriented boxes heading along
    each trajectory (separating-axis test). A likely collision forces a stop. As in LAV's
    ``plan_collide``, vehicles starting more than 2 m behind the ego are skipped (a rear-end is
-   theirs to avoid) and static vehicles get a smaller safety margin.
+   theirs to avoid) and static vehicles get a smaller safety margin. With ``point_check``
+   (an option, off by default) the boxes give way to LAV's own check: a hit where the two
+   time-aligned points lie closer than 1.0 m (static others) or 2.5 m (moving).
    With ``approach_decel > 0`` (an option, off by default) a predicted vehicle collision
    forces a stop only when it is close: the desired speed is capped at the speed from which
    the ego stops at ``approach_decel`` before the last clear waypoint, and the ego brakes
@@ -199,12 +201,16 @@ class CollisionAwareController:
         other_yaw = _headings(other_path, inp.others_pose[:, 2], cfg.min_step)  # (N, T)
         step_len = np.linalg.norm(np.diff(other_path, axis=1), axis=-1)  # (N, T)
         static = step_len.mean(axis=1) * cfg.waypoint_hz < cfg.static_speed  # (N,)
-        margin = np.where(static, cfg.margin_static, cfg.margin_moving)[:, None, None]  # (N,1,1)
-        ego_size = np.asarray(cfg.ego_size, dtype=float) + 2 * margin  # (N, 1, 2)
-        other_size = inp.others_size[:, None, :] + 2 * margin
-        hit = boxes_overlap(
-            inp.plan[None], ego_yaw, ego_size, inp.others_future, other_yaw, other_size
-        )  # (N, T)
+        if cfg.point_check:  # LAV: time-aligned centre distance under a radius
+            radius = np.where(static, cfg.point_static_m, cfg.point_moving_m)[:, None]  # (N, 1)
+            hit = np.linalg.norm(inp.others_future - inp.plan[None], axis=-1) < radius  # (N, T)
+        else:
+            margin = np.where(static, cfg.margin_static, cfg.margin_moving)[:, None, None]
+            ego_size = np.asarray(cfg.ego_size, dtype=float) + 2 * margin  # (N, 1, 2)
+            other_size = inp.others_size[:, None, :] + 2 * margin
+            hit = boxes_overlap(
+                inp.plan[None], ego_yaw, ego_size, inp.others_future, other_yaw, other_size
+            )  # (N, T)
         hit &= (inp.others_pose[:, 0] >= -cfg.behind_skip)[:, None]
         hit[:, cfg.collision_steps :] = False
         if not hit.any():

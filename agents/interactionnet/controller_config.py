@@ -47,6 +47,13 @@ class ControllerConfig:
             ``approach_tolerance`` (m/s) [ours: so that it closes up to a queue].
         approach_buffer: m kept free before the last clear waypoint [ours].
         approach_tolerance: m/s over the cap before it brakes [ours].
+        point_check: False (default): the oriented-box check above [ours; the issue asks for
+            boxes as the better check]. True: LAV's time-aligned point check instead, a hit
+            where a prediction's point at step t lies within ``point_static_m`` (static
+            others) or ``point_moving_m`` (moving) of the plan's point at step t [LAV v2
+            ``plan_collide``: 1.0 m and 2.5 m]. The skip, the horizon and the approach rule
+            apply as with boxes.
+        point_static_m / point_moving_m: the point check's radii (m) [LAV].
         preview_m: 0 (default): the preview point is the waypoint of maximum curvature
             [paper]. Above 0 (m): it is the plan's point that far along the plan's path from
             the ego (the last waypoint if the plan is shorter), as pure pursuit aims [ours:
@@ -78,10 +85,14 @@ class ControllerConfig:
     approach_decel: float = 0.0
     approach_buffer: float = 2.0
     approach_tolerance: float = 0.5
+    point_check: bool = False
+    point_static_m: float = 1.0
+    point_moving_m: float = 2.5
     preview_m: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("approach_decel", "approach_buffer", "approach_tolerance", "preview_m"):
+        for name in ("approach_decel", "approach_buffer", "approach_tolerance", "preview_m",
+                     "point_static_m", "point_moving_m"):
             if not float(getattr(self, name)) >= 0.0:
                 raise ValueError(f"ControllerConfig.{name} must be >= 0; got "
                                  f"{getattr(self, name)!r}")

@@ -357,3 +357,6 @@ def test_every_shipped_agent_config_loads():
     held = _resolve_config(str(shipped[[p.name for p in shipped].index("approach-hold.json")]))
     assert held.navigator == (("hold_turns", True),)
     assert held.controller == ControllerConfig(approach_decel=2.0)
+    points = _resolve_config(str(shipped[[p.name for p in shipped].index(
+        "approach-hold-points.json")]))
+    assert points.controller == ControllerConfig(approach_decel=2.0, point_check=True)

@@ -270,3 +270,28 @@ def test_controller_config_checks_its_approach_fields():
                           ({"nope": 1.0}, "no numeric field 'nope'")]:
         with pytest.raises(ValueError, match=words):
             controller_config(fields)
+
+
+def test_point_check_is_lavs_time_aligned_radius():
+    """LAV's rule (point_check): static others within 1.0 m, moving ones within 2.5 m of the
+    plan's point at the same step. A car parked at the kerb 2.8 m right of a plan that ends
+    0.6 m right meets the inflated boxes (a 2.0 m wide car needs a 2.45 m centre gap) but
+    not LAV's radius."""
+    lean = np.stack([SPEED * STEPS, np.linspace(0.03, 0.6, T)], -1)  # drifts 0.6 m right
+    kerb = np.tile([[30.0, 2.8]], (T, 1))
+    plan = _plan([kerb], [(30.0, 2.8, 0.0)], plan=lean)
+    points = CollisionAwareController(ControllerConfig(point_check=True))
+    assert CollisionAwareController().step(plan, 7.0, 3)[1].stop_reason is StopReason.COLLISION
+    assert points.step(plan, 7.0, 3)[1].stop_reason is StopReason.NONE
+    # Standing in the lane, 0.4 m past the plan's waypoint index 7 at (16, 0): a hit there
+    # (the neighbours at 14 and 18 m lie 2.4 and 1.6 m away, outside the 1.0 m radius).
+    in_lane = np.tile([[16.4, 0.0]], (T, 1))
+    _, debug = points.step(_plan([in_lane], [(16.4, 0.0, 0.0)]), 7.0, 3)
+    assert debug.stop_reason is StopReason.COLLISION and debug.collision_step == 7
+    # Moving: 2.5 m. A car 2.4 m to the side at the ego's own pace hits; 2.6 m does not.
+    for side, reason in ((2.4, StopReason.COLLISION), (2.6, StopReason.NONE)):
+        beside = np.stack([SPEED * STEPS, np.full(T, side)], -1)
+        _, debug = points.step(_plan([beside], [(0.0, side, 0.0)]), 7.0, 3)
+        assert debug.stop_reason is reason
+    with pytest.raises(ValueError, match="point_static_m"):
+        ControllerConfig(point_static_m=-1.0)
