@@ -88,7 +88,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             choices = ", ".join([f.value for f in PerKmFormula] + ["legacy"])
             return _fail(f"unknown --per-km formula {args.per_km!r}; choose one of: {choices}")
         if args.rescore:
-            if args.run_dirs or args.rewrite:
+            if args.rewrite:
+                return _fail("--rewrite takes RUN_DIR..., not --rescore FILE.json")
+            if args.run_dirs:
                 return _fail("give either RUN_DIR... or --rescore FILE.json, not both")
             report = rescore(args.rescore, args.profile, formula, args.messages_only)
             print(format_rescore(report))

@@ -124,3 +124,5 @@ def test_rewrite_checks_every_dir_first(run_dir, tmp_path):
     assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1
     assert "nothing" in proc.stderr and "run directory" in proc.stderr
     assert (run_dir / "summary.csv").read_text() == "stale\n" != before  # untouched
+    proc = _cli("--rewrite", "--rescore", run_dir / "results.json")
+    assert proc.returncode == 2 and "--rewrite takes RUN_DIR" in proc.stderr
