@@ -189,22 +189,22 @@ class CollisionAwareController:
         self.speed = PIDController(config.speed)
 
     def check_collision(self, inp: PlanForControl) -> tuple[int, int]:
-        """(other index, step) of the first predicted box overlap, or (-1, -1)."""
+        """(other index, step) of the first predicted hit (box overlap, or with
+        ``point_check`` a point within the radius), or (-1, -1)."""
         cfg = self.config
         n, t = inp.others_future.shape[:2]
         if n == 0:
             return -1, -1
-        origin = np.zeros((1, 1, 2))
-        ego_path = np.concatenate([origin, inp.plan[None]], axis=1)  # (1, T+1, 2)
-        ego_yaw = _headings(ego_path, np.zeros(1), cfg.min_step)  # (1, T)
         other_path = np.concatenate([inp.others_pose[:, None, :2], inp.others_future], axis=1)
-        other_yaw = _headings(other_path, inp.others_pose[:, 2], cfg.min_step)  # (N, T)
         step_len = np.linalg.norm(np.diff(other_path, axis=1), axis=-1)  # (N, T)
         static = step_len.mean(axis=1) * cfg.waypoint_hz < cfg.static_speed  # (N,)
         if cfg.point_check:  # LAV: time-aligned centre distance under a radius
             radius = np.where(static, cfg.point_static_m, cfg.point_moving_m)[:, None]  # (N, 1)
             hit = np.linalg.norm(inp.others_future - inp.plan[None], axis=-1) < radius  # (N, T)
         else:
+            ego_path = np.concatenate([np.zeros((1, 1, 2)), inp.plan[None]], axis=1)  # (1,T+1,2)
+            ego_yaw = _headings(ego_path, np.zeros(1), cfg.min_step)  # (1, T)
+            other_yaw = _headings(other_path, inp.others_pose[:, 2], cfg.min_step)  # (N, T)
             margin = np.where(static, cfg.margin_static, cfg.margin_moving)[:, None, None]
             ego_size = np.asarray(cfg.ego_size, dtype=float) + 2 * margin  # (N, 1, 2)
             other_size = inp.others_size[:, None, :] + 2 * margin
