@@ -1,0 +1,20 @@
+"""Training routes that no shipped InteractionNet checkpoint has seen: a tuning set.
+
+A controller option or a new checkpoint is probed here before anything is reported on
+``town05-short-like``, ``town05-long-like`` or ``longest6-like``: a choice made by looking at the
+suite it is then scored on is tuned to that suite. These are the first and the ninth route of
+each ``training`` town (ids ``24 k`` and ``24 k + 8``; 218-405 m). None of them is among the
+``train_routes`` or ``val_routes`` of the checkpoint cards in ``checkpoints/`` (the data of every
+shipped checkpoint came from other ``training`` routes), and
+``tests/agents/interactionnet/test_heldout.py`` fails if a card ever lists one.
+
+    ib-eval --suite training --agent interactionnet --route-ids 0 8 24 32 48 56 72 80 96 104 \
+        120 128 144 152 168 176 192 200 --workers 2 [--agent-config F]
+"""
+
+from __future__ import annotations
+
+HELDOUT_TRAINING_ROUTES: tuple[str, ...] = (
+    "0", "8", "24", "32", "48", "56", "72", "80", "96",
+    "104", "120", "128", "144", "152", "168", "176", "192", "200",
+)  # fmt: skip

@@ -1,0 +1,33 @@
+"""The held-out tuning routes exist and no shipped checkpoint was trained or validated on them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from agents.interactionnet.heldout import HELDOUT_TRAINING_ROUTES
+from routes.load import load_suite_file
+
+ROOT = Path(__file__).resolve().parents[3]
+CARDS = sorted((ROOT / "agents/interactionnet/checkpoints").glob("*.json"))
+
+
+def test_the_routes_are_training_routes_two_per_town():
+    suite = load_suite_file(ROOT / "routes/suites/training.json")
+    by_id = {r.route_id: r for r in suite.routes}
+    assert len(set(HELDOUT_TRAINING_ROUTES)) == len(HELDOUT_TRAINING_ROUTES) == 18
+    assert set(HELDOUT_TRAINING_ROUTES) <= set(by_id)
+    towns = [by_id[i].town for i in HELDOUT_TRAINING_ROUTES]
+    assert {t: towns.count(t) for t in towns} == {t: 2 for t in set(towns)}
+    assert len(set(towns)) == 9
+
+
+@pytest.mark.parametrize("card", CARDS, ids=[c.stem for c in CARDS])
+def test_no_checkpoint_card_lists_a_heldout_route(card):
+    manifest = json.loads(card.read_text())["manifest"]
+    seen = set(manifest["train_routes"]) | set(manifest["val_routes"])
+    assert manifest["suite"] == "training"
+    assert seen, "the card lists no routes"
+    assert not seen & set(HELDOUT_TRAINING_ROUTES)
