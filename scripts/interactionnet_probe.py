@@ -9,10 +9,12 @@ game second: the ego speed, the behaviour command (``cmd``) and the GNSS target 
 the ego frame of the detections, m), the plan's last waypoint in that frame (``plan_end``,
 as the model planned it at its last camera frame), the controller's preview point
 (``aim``, same frame) and steer, the plan's desired speed, the
-stop reason (none, plan, stop head, collision, pedestrian), for a stop which detection
-caused it, and with the approach rule (``--set approach_decel=2``) the speed cap of a
-predicted hit (``cap``). ``--set FIELD=NUMBER ...`` replaces fields of the controller's
-``ControllerConfig`` for the run.
+stop reason (none, plan, stop head, collision, pedestrian), the stop head's probability
+(``stop_p``), whether the stuck rule forced a start (``forced``; ``--set
+stuck_ticks=600``), for a stop which detection caused it, and with the approach rule
+(``--set approach_decel=2``) the speed cap of a predicted hit (``cap``).
+``--set FIELD=NUMBER ...`` replaces fields of the controller's ``ControllerConfig`` for
+the run.
 Each sample also has the ego's signed distance from the route's plan (``off``, m, left of
 the direction of travel positive) and that of the planned waypoint farthest from it
 (``plan_off``): whether the model plans off the route, or the controller leaves a good plan.
@@ -23,11 +25,13 @@ reads the ground truth (the agent is moved to the PRIVILEGED track, so ``input_d
 and each sample lists the ``--truth-max`` true actors nearest to the ego within
 ``--truth-radius`` m (defaults ``TRUTH_MAX``, ``TRUTH_RADIUS_M``), nearest first, in
 the ego frame of the detections (``vehicle_xy_yaw``: x ahead, y to the right, yaw clockwise):
-``[x, y, yaw, speed m/s, class]``. A collision stop's sample then also has ``cause_truth``, the
-true actor nearest to the detection that caused it (any distance from the ego), with its
-distance from that detection appended, and a second line sums them up
-(:func:`summarise_causes`): how many causes a true actor explains within ``MATCH_M``, of
-which classes, and how fast and how far ahead those actors really were.
+``[x, y, yaw, speed m/s, class]``, and ``hazard``, the true governing light or stop sign
+ahead, ``[kind, light state, m to its stop line]`` (None without one). A collision stop's
+sample then also has ``cause_truth``, the true actor nearest to the detection that caused
+it (any distance from the ego), with its distance from that detection appended, and a
+second line sums them up (:func:`summarise_causes`): how many causes a true actor explains
+within ``MATCH_M``, of which classes, and how fast and how far ahead those actors really
+were.
 Prints the tally and one line per sample; the route ends as ``Simulation crashed`` at the
 cut (the safety stop), which is not a fault.
 """
@@ -147,7 +151,8 @@ class ProbeAgent(InteractionNetAgent):
                    "target": [round(float(v), 1) for v in _to_ego(self.target, pose)],
                    "plan_w": np.asarray(self.plan, dtype=float).tolist(),
                    "plan_end": [round(float(v), 1) for v in plan.plan[-1]],
-                   "aim": [round(v, 1) for v in d.aim_point], "steer": round(control.steer, 2)}
+                   "aim": [round(v, 1) for v in d.aim_point], "steer": round(control.steer, 2),
+                   "stop_p": round(float(plan.stop_probability), 2), "forced": d.forced}
             if math.isfinite(d.speed_cap):  # approach rule: a hit ahead caps the speed
                 row["cap"] = round(d.speed_cap, 2)
             if d.collision_with >= 0:
@@ -157,6 +162,10 @@ class ProbeAgent(InteractionNetAgent):
                 view = input_data["privileged"][1]
                 ego = (view.ego.x, view.ego.y, view.ego.yaw)
                 row["truth"] = truth_in_ego_frame(view.objects, ego, **self._truth)
+                hz = view.hazard
+                row["hazard"] = None if hz is None else [
+                    hz.kind.value, None if hz.state is None else hz.state.name.lower(),
+                    round(float(hz.distance), 1)]
                 if "vehicle_xy_yaw" in row:
                     row["cause_truth"] = nearest_truth(view.objects, ego,
                                                        row["vehicle_xy_yaw"][:2])

@@ -13,7 +13,9 @@
    when it is faster than that cap or the cap falls below ``brake_speed``.
 2. A confident stop from the traffic-light / stop-sign head forces a stop, and so does a
    detected pedestrian in the planned path (a static box: one frame shows no walking speed).
-3. Otherwise two windowed PIDs: lateral on the angle to a preview point, the waypoint of
+3. With ``stuck_ticks > 0`` (an option, off by default) LAV's stuck rule: after that many
+   ticks standing, a short forced start (a minimum throttle, no brake) overrides 2.
+4. Otherwise two windowed PIDs: lateral on the angle to a preview point, the waypoint of
    maximum curvature (paper) within a look-ahead window, falling back to LAV's per-command
    aim index when the plan is straight (or, with ``preview_m > 0``, an option, the point
    that far along the plan, as pure pursuit aims); longitudinal on LAV's desired speed
@@ -65,6 +67,7 @@ class ControllerDebug:
         stop_reason: why it braked.
         speed_cap: m/s the approach rule allows before the predicted collision (inf when
             there is none or ``approach_decel`` is 0).
+        forced: the stuck rule overrode the stop (``stop_reason`` says what it overrode).
     """
 
     desired_speed: float
@@ -77,6 +80,7 @@ class ControllerDebug:
     pedestrian_step: int
     stop_reason: StopReason
     speed_cap: float = math.inf
+    forced: bool = False
 
 
 def _headings(path: np.ndarray, yaw0: np.ndarray, min_step: float) -> np.ndarray:
@@ -181,12 +185,29 @@ def _pedestrians(detections: Detections, index: int) -> np.ndarray:
 
 
 class CollisionAwareController:
-    """Stateful (PID windows): one instance per episode."""
+    """Stateful (PID windows, the stuck rule's counters): one instance per episode."""
 
     def __init__(self, config: ControllerConfig | None = None) -> None:
         self.config = config = config or ControllerConfig()
         self.turn = PIDController(config.turn)
         self.speed = PIDController(config.speed)
+        self.standing_ticks = 0  # ticks in a row below stuck_speed
+        self.force_left = 0  # ticks of forced start still to drive
+
+    def unstick(self, speed: float) -> bool:
+        """LAV's stuck rule for one tick at ``speed`` (m/s): whether this tick is forced.
+        As in LAV the standing count is not reset by the forced start itself, so the start
+        lasts until the ego moves: ``force_ticks`` counted from its last tick standing."""
+        cfg = self.config
+        if cfg.stuck_ticks <= 0:
+            return False
+        self.standing_ticks = self.standing_ticks + 1 if speed < cfg.stuck_speed else 0
+        if self.standing_ticks >= cfg.stuck_ticks:
+            self.force_left = cfg.force_ticks
+        if self.force_left <= 0:
+            return False
+        self.force_left -= 1
+        return True
 
     def check_collision(self, inp: PlanForControl) -> tuple[int, int]:
         """(other index, step) of the first predicted hit (box overlap, or with
@@ -296,11 +317,13 @@ class CollisionAwareController:
             reason = StopReason.PLAN
         delta = float(np.clip(desired - speed, 0.0, cfg.clip_delta))
         throttle = float(np.clip(self.speed.step(delta), 0.0, cfg.max_throttle))
-        if reason is not StopReason.NONE or speed > cfg.max_speed:
+        brake = reason is not StopReason.NONE
+        if brake or speed > cfg.max_speed:
             throttle = 0.0
-        control = VehicleControl(
-            throttle=throttle, steer=steer, brake=1.0 if reason is not StopReason.NONE else 0.0
-        )
+        forced = self.unstick(speed)
+        if forced:  # LAV: throttle at least force_throttle, brake off
+            throttle, brake = max(cfg.force_throttle, throttle), False
+        control = VehicleControl(throttle=throttle, steer=steer, brake=1.0 if brake else 0.0)
         debug = ControllerDebug(
             desired_speed=desired,
             aim_index=aim_i,
@@ -312,5 +335,6 @@ class CollisionAwareController:
             pedestrian_step=ped_step,
             stop_reason=reason,
             speed_cap=cap,
+            forced=forced,
         )
         return control, debug

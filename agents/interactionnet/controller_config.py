@@ -59,6 +59,12 @@ class ControllerConfig:
             the ego (the last waypoint if the plan is shorter), as pure pursuit aims [ours:
             a plan that runs straight to a sharp corner has its maximum curvature at the
             corner, which lies straight ahead, so the paper's rule steers straight at it].
+        stuck_ticks: 0 (default): off. Above 0: LAV's stuck rule; after that many ticks in a
+            row below ``stuck_speed`` (m/s) the next ``force_ticks`` ticks drive with a
+            throttle of at least ``force_throttle`` and no brake, whatever the stop rules
+            say [LAV v2 ``run_step``: 600 ticks at 20 Hz (30 s) below 0.1 m/s, then 20
+            ticks at 0.4; an option here, measured on held-out routes].
+        stuck_speed / force_ticks / force_throttle: the stuck rule's numbers [LAV].
     """
 
     turn: PIDGains = LAV_TURN
@@ -89,6 +95,10 @@ class ControllerConfig:
     point_static_m: float = 1.0
     point_moving_m: float = 2.5
     preview_m: float = 0.0
+    stuck_ticks: int = 0
+    stuck_speed: float = 0.1
+    force_ticks: int = 20
+    force_throttle: float = 0.4
 
     def __post_init__(self) -> None:
         for name in ("approach_decel", "approach_buffer", "approach_tolerance", "preview_m",
@@ -96,6 +106,10 @@ class ControllerConfig:
             if not float(getattr(self, name)) >= 0.0:
                 raise ValueError(f"ControllerConfig.{name} must be >= 0; got "
                                  f"{getattr(self, name)!r}")
+        if self.stuck_ticks < 0 or self.force_ticks < 0 or not 0.0 <= self.force_throttle <= 1.0:
+            raise ValueError("ControllerConfig: stuck_ticks and force_ticks must be >= 0 and "
+                             f"force_throttle in [0, 1]; got {self.stuck_ticks!r}, "
+                             f"{self.force_ticks!r}, {self.force_throttle!r}")
 
 
 def config_overrides(items: list[str]) -> dict[str, object]:

@@ -360,3 +360,5 @@ def test_every_shipped_agent_config_loads():
     points = _resolve_config(str(shipped[[p.name for p in shipped].index(
         "approach-hold-points.json")]))
     assert points.controller == ControllerConfig(approach_decel=2.0, point_check=True)
+    unstick = _resolve_config(str(shipped[[p.name for p in shipped].index("unstick.json")]))
+    assert unstick.controller == ControllerConfig(stuck_ticks=600)

@@ -295,3 +295,39 @@ def test_point_check_is_lavs_time_aligned_radius():
         assert debug.stop_reason is reason
     with pytest.raises(ValueError, match="point_static_m"):
         ControllerConfig(point_static_m=-1.0)
+
+
+def test_stuck_rule_is_off_by_default():
+    ctl = CollisionAwareController()
+    for _ in range(2000):  # 100 s standing for a red light
+        control, debug = ctl.step(_plan(stop=0.9), 0.0, 3)
+        assert control.brake == 1.0 and control.throttle == 0.0 and not debug.forced
+
+
+def test_stuck_rule_is_lavs_forced_start():
+    """600 ticks (30 s at 20 Hz) below 0.1 m/s, then throttle >= 0.4 and no brake until the
+    ego moves, 20 ticks counted from its last tick standing; moving resets the count."""
+    ctl = CollisionAwareController(ControllerConfig(stuck_ticks=600))
+    forced = [ctl.step(_plan(stop=0.9), 0.0, 3) for _ in range(599)]
+    assert all(c.brake == 1.0 and not d.forced for c, d in forced)
+    control, debug = ctl.step(_plan(stop=0.9), 0.0, 3)  # the 600th tick standing
+    assert debug.forced and debug.stop_reason is StopReason.TRAFFIC
+    assert control.brake == 0.0 and control.throttle == pytest.approx(0.4)
+    for _ in range(50):  # still standing: the start goes on
+        assert ctl.step(_plan(stop=0.9), 0.05, 3)[1].forced
+    ticks = [ctl.step(_plan(stop=0.9), 1.0, 3)[1].forced for _ in range(25)]  # it moves
+    assert ticks == [True] * 19 + [False] * 6
+    assert not ctl.step(_plan(stop=0.9), 0.0, 3)[1].forced  # the count starts again
+    # a throttle above the floor is kept (a stationary plan has none: 0.4)
+    ctl = CollisionAwareController(ControllerConfig(stuck_ticks=1, force_throttle=0.0))
+    control, debug = ctl.step(_plan(), 0.0, 3)
+    assert debug.forced and control.throttle > 0.0 and control.brake == 0.0
+
+
+def test_stuck_rule_fields_are_checked():
+    from agents.interactionnet.controller_config import controller_config
+
+    assert controller_config({"stuck_ticks": 600}).stuck_ticks == 600
+    for fields in ({"stuck_ticks": -1}, {"force_throttle": 1.5}, {"force_ticks": -2}):
+        with pytest.raises(ValueError, match="stuck_ticks and force_ticks"):
+            controller_config(fields)
