@@ -1,0 +1,104 @@
+"""Does the stop head see the light's colour? Its probability on recorded frames, by hazard.
+
+    .venv/bin/python scripts/stop_head_audit.py --data data/l6-aug [--checkpoint PT] \
+        [--every 2] [--routes R ...]
+
+Runs the checkpoint's segmentation encoder and stop head (the agent's forced stop at
+probability >= ``--threshold``) on every ``--every``-th frame of an ``ib-collect``
+directory and groups the frames by the recorded hazard ahead (``hazard_kind``,
+``hazard_state``, ``hazard_distance``: the governing light or stop sign and its stop line's
+distance) and by whether the expert stood (speed < ``STAND_MPS``). Per group it prints the
+frames, the share labelled stop, the mean probability and the share at or above the
+threshold. A head that reads the lamp fires at red and not at green in the same place; one
+that reads only the junction fires at both, and then a car that stands at a light which
+turns green never starts again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import torch
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from agents.interactionnet.checkpoint import load_model  # noqa: E402
+from agents.interactionnet.dataset import InteractionNetDataset  # noqa: E402
+
+STAND_MPS = 0.5
+"""The expert stands below this speed, m/s."""
+NEAR_M = (0.0, 15.0)
+"""Stop lines this far ahead (m) are "near" (the collector's ``HAZARD_STOP_M``)."""
+STATES = {0: "red", 1: "yellow", 2: "green", 3: "off"}
+
+
+def hazard_group(kind: int, state: int, distance: float, speed: float) -> str:
+    """The group of one frame, e.g. ``light red, near, standing``."""
+    motion = "standing" if speed < STAND_MPS else "moving"
+    if kind == 0 or not np.isfinite(distance):
+        return f"none, {motion}"
+    where = "near" if NEAR_M[0] <= distance <= NEAR_M[1] else "far"
+    what = "stop sign" if kind == 2 else f"light {STATES.get(state, state)}"
+    return f"{what}, {where}, {motion}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--data", required=True)
+    p.add_argument("--checkpoint", default=str(ROOT / "agents/interactionnet/checkpoints/cpu.pt"))
+    p.add_argument("--every", type=int, default=2)
+    p.add_argument("--routes", nargs="*", default=None)
+    p.add_argument("--threshold", type=float, default=0.5)
+    p.add_argument("--batch", type=int, default=32)
+    args = p.parse_args(argv)
+    torch.set_num_threads(2)
+    model, _ = load_model(args.checkpoint)
+    if not hasattr(model, "stop_head"):
+        print(f"{args.checkpoint}: the model has no stop head", file=sys.stderr)
+        return 2
+    ds = InteractionNetDataset(args.data, model.config, routes=args.routes,
+                               require_full_future=False)
+    rows = ds.index.iloc[:: max(1, args.every)]
+    groups: dict[str, list[tuple[float, float]]] = defaultdict(list)
+    cache = ds._shards()
+    batch: list[tuple[np.ndarray, str, float]] = []
+
+    def flush() -> None:
+        images = torch.stack([torch.as_tensor(b[0]) for b in batch])  # (B, N_cam, 3, H, W)
+        with torch.no_grad():
+            _, encoded = model.segmentation(images.flatten(0, 1))
+            enc = encoded.view(len(batch), images.shape[1], *encoded.shape[1:])
+            prob = torch.sigmoid(model.stop_head(enc)).numpy()
+        for (_, group, label), pr in zip(batch, prob):
+            groups[group].append((label, float(pr)))
+        batch.clear()
+
+    for _, row in rows.iterrows():
+        f = cache.read(row["shard"], str(row["route"]), int(row["index"]))
+        item = ds._item(f)
+        group = hazard_group(int(f.hazard_kind), int(f.hazard_state),
+                             float(f.hazard_distance), float(f.speed))
+        batch.append((item.images.numpy(), group, float(f.stop)))
+        if len(batch) == args.batch:
+            flush()
+    if batch:
+        flush()
+    print(f"{args.data}: {sum(len(v) for v in groups.values())} frames (every {args.every}), "
+          f"{Path(args.checkpoint).name}, threshold {args.threshold:g}")
+    print("| hazard ahead, stop line, expert | frames | labelled stop | mean probability "
+          "| at or above the threshold |")
+    print("|---|---|---|---|---|")
+    for g in sorted(groups):
+        a = np.array(groups[g])
+        print(f"| {g} | {len(a)} | {a[:, 0].mean():.2f} | {a[:, 1].mean():.2f} "
+              f"| {(a[:, 1] >= args.threshold).mean():.2f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
