@@ -12,6 +12,11 @@ frames, the share labelled stop, the mean probability and the share at or above 
 threshold. A head that reads the lamp fires at red and not at green in the same place; one
 that reads only the junction fires at both, and then a car that stands at a light which
 turns green never starts again.
+
+A second table (:func:`lamp_pixels`, no model needed) gives how wide the lit lamp is in
+the images: over every town's lights, the distance from each governed stop line's middle to
+the light head (10th, 50th, 90th percentile), and the lamp's width in pixels from the stop
+line in the model's input, in the recorded camera and in LAV's telephoto camera (pinhole).
 """
 
 from __future__ import annotations
@@ -35,6 +40,35 @@ STAND_MPS = 0.5
 NEAR_M = (0.0, 15.0)
 """Stop lines this far ahead (m) are "near" (the collector's ``HAZARD_STOP_M``)."""
 STATES = {0: "red", 1: "yellow", 2: "green", 3: "off"}
+LAV_TELEPHOTO = (480, 40.0)
+"""LAV's brake-classifier camera: image width px, FOV deg (agents spec A2)."""
+LAMP_M = 0.26
+"""Side of the lit lamp, m (``harness.sensors.scene``: a square of half side 0.13 m)."""
+
+
+def lamp_pixels(cameras: dict[str, tuple[int, float]],
+                towns: tuple[str, ...] | None = None) -> list[str]:
+    """Markdown rows: stop line -> light head distance percentiles over ``towns`` (None: all)
+    and the lamp's width (px) from the stop line in each of ``cameras`` (label -> image
+    width px, horizontal FOV deg)."""
+    import math
+
+    from harness.world.towns import TOWN_NAMES, get_town
+
+    d = []
+    for name in towns or TOWN_NAMES:
+        for tl in get_town(name).traffic_lights:
+            for sl in tl.stop_lines:
+                mid = (np.asarray(sl.start) + np.asarray(sl.end)) / 2.0
+                d.append(float(np.hypot(*(np.asarray(tl.position[:2]) - mid))))
+    q = np.percentile(d, [10, 50, 90])
+    rows = [f"| stop line -> light head, m ({len(d)} stop lines) | "
+            + " | ".join(f"{v:.1f}" for v in q) + " |"]
+    for label, (w, fov_deg) in cameras.items():
+        focal = w / 2.0 / math.tan(math.radians(fov_deg / 2.0))  # px
+        rows.append(f"| lamp width in {label} ({w} px, {fov_deg:g} deg), px | "
+                    + " | ".join(f"{LAMP_M * focal / v:.2f}" for v in q) + " |")
+    return rows
 
 
 def hazard_group(kind: int, state: int, distance: float, speed: float) -> str:
@@ -97,6 +131,14 @@ def main(argv: list[str] | None = None) -> int:
         a = np.array(groups[g])
         print(f"| {g} | {len(a)} | {a[:, 0].mean():.2f} | {a[:, 1].mean():.2f} "
               f"| {(a[:, 1] >= args.threshold).mean():.2f} |")
+    cams = [s for s in ds.manifest["sensors"] if s["type"] == "sensor.camera.rgb"]
+    print("\n| from the stop line | 10th percentile | median | 90th percentile |")
+    print("|---|---|---|---|")
+    fov = float(cams[0]["fov"])
+    for line in lamp_pixels({"the model's input": (model.config.image_hw[1], fov),
+                             "the recorded camera": (int(cams[0]["width"]), fov),
+                             "LAV's telephoto camera": LAV_TELEPHOTO}):
+        print(line)
     return 0
 
 
