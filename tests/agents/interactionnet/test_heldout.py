@@ -22,6 +22,10 @@ def test_the_routes_are_training_routes_two_per_town():
     towns = [by_id[i].town for i in HELDOUT_TRAINING_ROUTES]
     assert {t: towns.count(t) for t in towns} == {t: 2 for t in set(towns)}
     assert len(set(towns)) == 9
+    # the first and the ninth route of each town, in the suite's order
+    for town in set(towns):
+        ids = [r.route_id for r in suite.routes if r.town == town]
+        assert {ids[0], ids[8]} == {i for i in HELDOUT_TRAINING_ROUTES if by_id[i].town == town}
 
 
 @pytest.mark.parametrize("card", CARDS, ids=[c.stem for c in CARDS])
