@@ -34,12 +34,15 @@ sys.path.insert(0, str(ROOT))
 
 from agents.interactionnet.checkpoint import load_model  # noqa: E402
 from agents.interactionnet.dataset import InteractionNetDataset  # noqa: E402
+from harness.collect.storage import ShardCache  # noqa: E402
 
 STAND_MPS = 0.5
 """The expert stands below this speed, m/s."""
 NEAR_M = (0.0, 15.0)
 """Stop lines this far ahead (m) are "near" (the collector's ``HAZARD_STOP_M``)."""
 STATES = {0: "red", 1: "yellow", 2: "green", 3: "off"}
+_SCALARS = ("speed", "stop", "hazard_kind", "hazard_state", "hazard_distance")
+"""The frame members the groups need (read without decoding the frame)."""
 LAV_TELEPHOTO = (480, 40.0)
 """LAV's brake-classifier camera: image width px, FOV deg (agents spec A2)."""
 LAMP_M = 0.26
@@ -97,9 +100,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     ds = InteractionNetDataset(args.data, model.config, routes=args.routes,
                                require_full_future=False)
-    rows = ds.index.iloc[:: max(1, args.every)]
     groups: dict[str, list[tuple[float, float]]] = defaultdict(list)
-    cache = ds._shards()
+    shards = ShardCache(ds.root)
     batch: list[tuple[np.ndarray, str, float]] = []
 
     def flush() -> None:
@@ -112,12 +114,12 @@ def main(argv: list[str] | None = None) -> int:
             groups[group].append((label, float(pr)))
         batch.clear()
 
-    for _, row in rows.iterrows():
-        f = cache.read(row["shard"], str(row["route"]), int(row["index"]))
-        item = ds._item(f)
-        group = hazard_group(int(f.hazard_kind), int(f.hazard_state),
-                             float(f.hazard_distance), float(f.speed))
-        batch.append((item.images.numpy(), group, float(f.stop)))
+    for i in range(0, len(ds), max(1, args.every)):
+        row = ds.index.iloc[i]
+        m = shards.members(row["shard"], int(row["index"]), only=_SCALARS)
+        group = hazard_group(int(m["hazard_kind"]), int(m["hazard_state"]),
+                             float(m["hazard_distance"]), float(m["speed"]))
+        batch.append((ds[i].images.numpy(), group, float(m["stop"])))
         if len(batch) == args.batch:
             flush()
     if batch:
