@@ -34,13 +34,12 @@ sys.path.insert(0, str(ROOT))
 
 from agents.interactionnet.checkpoint import load_model  # noqa: E402
 from agents.interactionnet.dataset import InteractionNetDataset  # noqa: E402
+from harness.collect.collector import HAZARD_STOP_M  # noqa: E402
 from harness.collect.storage import ShardCache  # noqa: E402
+from harness.world.layout import LightState  # noqa: E402
 
 STAND_MPS = 0.5
 """The expert stands below this speed, m/s."""
-NEAR_M = (0.0, 15.0)
-"""Stop lines this far ahead (m) are "near" (the collector's ``HAZARD_STOP_M``)."""
-STATES = {0: "red", 1: "yellow", 2: "green", 3: "off"}
 _SCALARS = ("speed", "stop", "hazard_kind", "hazard_state", "hazard_distance")
 """The frame members the groups need (read without decoding the frame)."""
 LAV_TELEPHOTO = (480, 40.0)
@@ -79,8 +78,8 @@ def hazard_group(kind: int, state: int, distance: float, speed: float) -> str:
     motion = "standing" if speed < STAND_MPS else "moving"
     if kind == 0 or not np.isfinite(distance):
         return f"none, {motion}"
-    where = "near" if NEAR_M[0] <= distance <= NEAR_M[1] else "far"
-    what = "stop sign" if kind == 2 else f"light {STATES.get(state, state)}"
+    where = "near" if 0.0 <= distance <= HAZARD_STOP_M else "far"  # the label's own range
+    what = "stop sign" if kind == 2 else f"light {LightState(state).name.lower()}"
     return f"{what}, {where}, {motion}"
 
 
