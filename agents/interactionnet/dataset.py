@@ -38,6 +38,7 @@ from torch.utils.data import Dataset
 
 from harness.collect.storage import ShardCache, read_index, read_manifest
 from harness.sensors.semantic import ERFNET_LUT
+from harness.sensors.specs import TELEPHOTO_ID
 
 from .config import DetClass, InteractionNetConfig
 from .navigation import behavior
@@ -50,14 +51,19 @@ STORED_BEV = (-10.0, 70.0, -40.0, 40.0, 0.25)
 _PEDESTRIAN = 1  # harness.world.state.ActorClass.PEDESTRIAN
 
 
+def rig_cameras(specs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The RGB camera declarations of ``specs`` the model reads (declaration order): every
+    RGB camera but the telephoto (``harness.sensors.specs.TELEPHOTO_ID``)."""
+    return [s for s in specs if s["type"] == "sensor.camera.rgb" and s["id"] != TELEPHOTO_ID]
+
+
 def camera_projections(specs: list[dict[str, Any]], image_hw: tuple[int, int]) -> torch.Tensor:
     """(N_cam, 3, 4) ego -> pixel projections of the RGB cameras in ``specs`` (declaration
-    order), for images resized to ``image_hw``."""
+    order; not the telephoto camera, which only the light classifier reads), for images
+    resized to ``image_hw``."""
     mats = []
     h, w = image_hw
-    for s in specs:
-        if s["type"] != "sensor.camera.rgb":
-            continue
+    for s in rig_cameras(specs):
         k = pinhole_intrinsics(int(s["width"]), int(s["height"]), float(s["fov"]))
         rt = camera_from_ego(float(s["x"]), float(s["y"]), float(s["z"]),
                              yaw_deg=float(s["yaw"]), pitch_deg=float(s.get("pitch", 0.0)))
@@ -165,6 +171,8 @@ class InteractionNetDataset(Dataset):
         self.shard_of = {} if config.lidar_sweeps == 1 else {
             (str(r), int(i)): str(sh)
             for r, i, sh in zip(every["route"], every["index"], every["shard"])}
+        rgb = [s["id"] for s in self.manifest["sensors"] if s["type"] == "sensor.camera.rgb"]
+        self.rgb_index = [rgb.index(s["id"]) for s in rig_cameras(self.manifest["sensors"])]
         self.projections = camera_projections(self.manifest["sensors"], config.image_hw)
         if self.projections.shape[0] != config.num_cameras:
             raise ValueError(f"{root}: {self.projections.shape[0]} RGB cameras recorded, the "
@@ -187,7 +195,8 @@ class InteractionNetDataset(Dataset):
     def _item(self, f) -> Item:
         cfg = self.config
         h, w = cfg.image_hw
-        imgs = [cv2.resize(im, (w, h), interpolation=cv2.INTER_AREA)[..., ::-1] for im in f.rgb]
+        imgs = [cv2.resize(f.rgb[k], (w, h), interpolation=cv2.INTER_AREA)[..., ::-1]
+                for k in self.rgb_index]
         images = torch.from_numpy(np.stack(imgs).transpose(0, 3, 1, 2).copy()).float() / 255.0
         segs = [cv2.resize(ERFNET_LUT[s], (w, h), interpolation=cv2.INTER_NEAREST)
                 for s in f.semantic]

@@ -29,7 +29,12 @@ from typing import NoReturn
 
 from agents.registry import AgentNotFoundError, agent_label, canonical_spec, resolve_agent
 from harness.collect.augment import AUGMENT
-from harness.collect.collector import CollectSettings, collect_episode, ticks_per_frame
+from harness.collect.collector import (
+    CollectSettings,
+    collect_episode,
+    recorded_sensors,
+    ticks_per_frame,
+)
 from harness.collect.manifest import (
     check_resumable,
     complete_routes,
@@ -108,6 +113,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "command also on the segment into it and inside it "
                         "(agents/interactionnet/navigation.py); a model trained on it must "
                         "drive with the same rule")
+    p.add_argument("--telephoto", action="store_true",
+                   help="also record LAV's telephoto camera (tel_rgb: 480x288 px, FOV 40), the "
+                        "traffic-light classifier's input (agents/interactionnet/light.py)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -164,7 +172,8 @@ def _prepare(argv: list[str] | None):
     settings = CollectSettings(out_dir=str(out.resolve()), frames_per_second=args.frames_per_second,
                                horizon=args.horizon, frames_per_shard=args.frames_per_shard,
                                jpeg_quality=args.jpeg_quality, max_frames=args.max_frames,
-                               perturb=perturb, augment=augment, hold_turns=args.hold_turns)
+                               perturb=perturb, augment=augment, hold_turns=args.hold_turns,
+                               sensors=tuple(recorded_sensors(args.telephoto)))
     manifest = new_manifest(suite.name, agent_label(args.agent), args.frames_per_second,
                             args.horizon, 1.0 / world.dt, list(settings.sensors),
                             args.frames_per_shard, args.jpeg_quality,

@@ -65,15 +65,17 @@ what the stop head must see (at 8 m/s a full brake needs about 4 m, the expert's
 comfortable stop 8 m)."""
 
 
-def recorded_sensors() -> list[dict[str, Any]]:
+def recorded_sensors(telephoto: bool = False) -> list[dict[str, Any]]:
     """The recorded rig: InteractionNet's sensors, each RGB camera with a semantic twin
-    (same pose and intrinsics, so the rig renders both from one rasterisation)."""
-    from harness.sensors.specs import SensorType, default_interactionnet_sensors
+    (same pose and intrinsics, so the rig renders both from one rasterisation); with
+    ``telephoto`` also LAV's telephoto camera (no twin), last, stored as the last ``rgb``
+    image."""
+    from harness.sensors.specs import SensorType, default_interactionnet_sensors, telephoto_camera
 
     specs = default_interactionnet_sensors()
     twins = [dict(s, type=SensorType.SEMANTIC.value, id=s["id"].replace("rgb", "sem", 1))
              for s in specs if s["type"] == SensorType.RGB.value]
-    return specs + twins
+    return specs + twins + ([telephoto_camera()] if telephoto else [])
 
 
 @dataclass(frozen=True)

@@ -303,3 +303,16 @@ def default_interactionnet_sensors(width: int = 320, height: int = 160) -> list[
         {"type": SensorType.IMU.value, "id": "imu", **pose0},
         {"type": SensorType.SPEEDOMETER.value, "id": "speed", "reading_frequency": 20},
     ]
+
+
+TELEPHOTO_ID = "tel_rgb"
+"""The telephoto camera's sensor id (LAV's ``TEL_RGB``)."""
+
+
+def telephoto_camera(width: int = 480, height: int = 288, fov: float = 40.0) -> dict[str, Any]:
+    """LAV's brake-classifier camera (agents spec A2.1: 480x288 px, FOV 40, looking ahead),
+    on InteractionNet's camera mount (x 1.3, z 2.3 m). A lit lamp 30 m ahead is
+    0.26 * 659 / 30 = 5.7 px wide in it, against 0.8 px in the 120-degree front camera."""
+    return {"type": SensorType.RGB.value, "id": TELEPHOTO_ID, "x": 1.3, "y": 0.0, "z": 2.3,
+            "roll": 0.0, "pitch": 0.0, "yaw": 0.0, "width": width, "height": height,
+            "fov": fov}

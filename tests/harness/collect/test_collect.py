@@ -76,6 +76,31 @@ def test_hold_turns_is_a_recorded_resume_key(tmp_path, capsys):
     assert e.value.code == 2 and len(err) == 1 and "different navigator" in err[0]
 
 
+def test_telephoto_is_recorded_last_and_the_model_still_reads_three_cameras(tmp_path, collected):
+    from agents.interactionnet.light import LightConfig, light_input
+    from agents.interactionnet.light_train import read_frames
+
+    out = tmp_path / "tel"
+    with pytest.raises(SystemExit) as e:
+        main(["--suite", "smoke", "--route-ids", "0", "--out", str(out), "--max-frames", "4",
+              "--horizon", "8", "--telephoto", "--quiet"])
+    assert e.value.code == 0
+    ids = [s["id"] for s in read_manifest(out)["sensors"] if s["type"] == "sensor.camera.rgb"]
+    assert ids == ["rgb_left", "rgb_front", "rgb_right", "tel_rgb"]
+    row = read_index(out).iloc[0]
+    f = ShardCache(out).read(row["shard"], "0", int(row["index"]))
+    assert [im.shape for im in f.rgb] == [(160, 320, 3)] * 3 + [(288, 480, 3)]
+    ds = InteractionNetDataset(out, TINY, require_full_future=False)
+    plain = InteractionNetDataset(collected, TINY, require_full_future=False)
+    assert ds[0].images.shape == plain[0].images.shape  # (3, 3, H, W): no fourth camera
+    assert torch.equal(ds.projections, plain.projections)
+    frames = read_frames([str(out)])
+    assert len(frames.jpeg) == len(frames.group) == len(read_index(out))
+    assert light_input(f.rgb[3], LightConfig()).shape == (3, 160, 480)
+    with pytest.raises(ValueError, match="collect with ib-collect --telephoto"):
+        read_frames([str(collected)])
+
+
 def test_changed_settings_refuse_to_resume(collected, capsys):
     with pytest.raises(SystemExit) as e:
         main(["--suite", "smoke", "--route-ids", "0", "--out", str(collected), "--horizon", "20"])
