@@ -7,11 +7,11 @@ Runs the checkpoint's segmentation encoder and stop head (the agent's forced sto
 probability >= ``--threshold``) on every ``--every``-th frame of an ``ib-collect``
 directory and groups the frames by the recorded hazard ahead (``hazard_kind``,
 ``hazard_state``, ``hazard_distance``: the governing light or stop sign and its stop line's
-distance) and by whether the expert stood (speed < ``STAND_MPS``). Per group it prints the
-frames, the share labelled stop, the mean probability and the share at or above the
-threshold. A head that reads the lamp fires at red and not at green in the same place; one
-that reads only the junction fires at both, and then a car that stands at a light which
-turns green never starts again.
+distance) and by whether the expert stood (:func:`agents.interactionnet.light_train.
+hazard_group`). Per group it prints the frames, the share labelled stop, the mean
+probability and the share at or above the threshold. A head that reads the lamp fires at
+red and not at green in the same place; one that reads only the junction fires at both,
+and then a car that stands at a light which turns green never starts again.
 
 A second table (:func:`lamp_pixels`, no model needed) gives how wide the lit lamp is in
 the images: over every town's lights, the distance from each governed stop line's middle to
@@ -34,12 +34,9 @@ sys.path.insert(0, str(ROOT))
 
 from agents.interactionnet.checkpoint import load_model  # noqa: E402
 from agents.interactionnet.dataset import InteractionNetDataset  # noqa: E402
-from harness.collect.collector import HAZARD_STOP_M  # noqa: E402
+from agents.interactionnet.light_train import hazard_group  # noqa: E402
 from harness.collect.storage import ShardCache  # noqa: E402
-from harness.world.layout import LightState  # noqa: E402
 
-STAND_MPS = 0.5
-"""The expert stands below this speed, m/s."""
 _SCALARS = ("speed", "stop", "hazard_kind", "hazard_state", "hazard_distance")
 """The frame members the groups need (read without decoding the frame)."""
 LAV_TELEPHOTO = (480, 40.0)
@@ -71,16 +68,6 @@ def lamp_pixels(cameras: dict[str, tuple[int, float]],
         rows.append(f"| lamp width in {label} ({w} px, {fov_deg:g} deg), px | "
                     + " | ".join(f"{LAMP_M * focal / v:.2f}" for v in q) + " |")
     return rows
-
-
-def hazard_group(kind: int, state: int, distance: float, speed: float) -> str:
-    """The group of one frame, e.g. ``light red, near, standing``."""
-    motion = "standing" if speed < STAND_MPS else "moving"
-    if kind == 0 or not np.isfinite(distance):
-        return f"none, {motion}"
-    where = "near" if 0.0 <= distance <= HAZARD_STOP_M else "far"  # the label's own range
-    what = "stop sign" if kind == 2 else f"light {LightState(state).name.lower()}"
-    return f"{what}, {where}, {motion}"
 
 
 def main(argv: list[str] | None = None) -> int:
