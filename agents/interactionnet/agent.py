@@ -25,7 +25,10 @@ runner's metric must associate them with actors (see the module's note in the re
 
 Configuration (``--agent-config``): a ``.pt`` checkpoint, or a JSON file
 ``{"checkpoint": path, "model_every": 2, "det_min_score": [0.4, 0.3], "threads": 1}`` (see
-:class:`AgentSettings`); default ``checkpoints/cpu.pt`` next to this file.
+:class:`~.settings.AgentSettings`); default ``checkpoints/cpu.pt`` next to this file. With
+``"light_checkpoint"`` the agent also declares LAV's telephoto camera, and on each model tick
+the traffic-light classifier (:mod:`.light`) reads it: its probability replaces the stop
+head's in the controller's forced stop.
 A missing or corrupt checkpoint raises :class:`~.checkpoint.CheckpointError` from
 :meth:`InteractionNetAgent.setup` and from :meth:`InteractionNetAgent.validate_setup`.
 """
@@ -33,7 +36,6 @@ A missing or corrupt checkpoint raises :class:`~.checkpoint.CheckpointError` fro
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from pathlib import Path
@@ -47,21 +49,19 @@ from agents.api import AutonomousAgent, Track, VehicleControl
 
 from . import checkpoint as ckpt
 from .controller import CollisionAwareController, ControllerDebug, PlanForControl
-from .controller_config import ControllerConfig, controller_config
-from .dataset import camera_projections
-from .navigation import (
-    NavigatorConfig,
-    RouteNavigator,
-    behavior,
-    compass_to_yaw,
-    navigator_fields,
-    to_ego,
-)
+from .dataset import camera_projections, rig_cameras
+from .light import light_input, load_light
+from .navigation import RouteNavigator, behavior, compass_to_yaw, to_ego
 from .records import InteractionNetInput
+from .settings import (  # noqa: F401 - re-exported: the agent's settings live there
+    DEFAULT_CHECKPOINT,
+    DEFAULT_DET_MIN_SCORE,
+    AgentSettings,
+    _resolve_config,
+    navigator_config,
+)
 from .sweeps import SweepBuffer, stack_sweeps
 
-DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "checkpoints" / "cpu.pt"
-"""The shipped ``cpu`` checkpoint."""
 SIM_HZ = 20.0
 """The simulation rate the agent assumes (CARLA leaderboard: 20 Hz)."""
 SWEEP_MARGIN_M = 10.0
@@ -81,104 +81,6 @@ def _to_ego(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
     c, s = math.cos(pose[2]), math.sin(pose[2])
     d = xy - pose[:2]
     return np.stack([c * d[..., 0] + s * d[..., 1], s * d[..., 0] - c * d[..., 1]], axis=-1)
-
-
-DEFAULT_DET_MIN_SCORE = (0.4, 0.3)
-"""Detection floors (vehicle, pedestrian) the agent drives with, read off the held-out
-table of ``scripts/interactionnet_detection_eval.py`` (docs/interactionnet.md): precision
-0.95 / 0.92 there, against 0.63 / 0.41 at the training floor 0.1 (LAV's)."""
-
-
-@dataclasses.dataclass(frozen=True)
-class AgentSettings:
-    """What ``--agent-config`` sets.
-
-    Attributes:
-        checkpoint: the ``.pt`` file.
-        model_every: run the model every N ticks of 20 Hz (2: 10 Hz, the LiDAR's rate).
-        det_min_score: (vehicle, pedestrian) heatmap floors of the detections that feed
-            planning and the controller; they replace the checkpoint's ``det_min_score``.
-        threads: torch threads of the agent's process (``torch.set_num_threads``); 1, so
-            that ``ib-eval --workers N`` on N cores does not oversubscribe them.
-        controller: the collision-aware controller's parameters; the JSON key
-            ``controller`` is an object of ``ControllerConfig`` fields to replace (numbers,
-            bools, lists for the tuple fields; :func:`controller_config`), e.g.
-            ``{"approach_decel": 2.0}``.
-        navigator: fields of the command rule (:class:`NavigatorConfig`) that replace the
-            rule read from the checkpoint's card (:func:`navigator_config`), e.g.
-            ``{"hold_turns": true}``; empty: the card's rule.
-    """
-
-    checkpoint: Path = DEFAULT_CHECKPOINT
-    model_every: int = 2
-    det_min_score: tuple[float, float] = DEFAULT_DET_MIN_SCORE
-    threads: int = 1
-    controller: ControllerConfig = ControllerConfig()
-    navigator: tuple[tuple[str, Any], ...] = ()
-
-
-_KEYS = ("checkpoint", "model_every", "det_min_score", "threads", "controller", "navigator")
-
-
-def _resolve_config(path_to_conf_file: str | None,
-                    default: Path = DEFAULT_CHECKPOINT) -> AgentSettings:
-    """The settings from the agent config argument (None, a ``.pt`` or a ``.json``);
-    ``default``: the checkpoint when the argument names none."""
-    if path_to_conf_file is None:
-        return AgentSettings(checkpoint=default)
-    path = Path(path_to_conf_file)
-    if path.suffix.lower() != ".json":
-        return AgentSettings(checkpoint=path)
-    try:
-        conf = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as e:
-        raise ckpt.CheckpointError(f"agent config {path} is not readable JSON ({e})") from None
-    unknown = sorted(set(conf) - set(_KEYS)) if isinstance(conf, dict) else None
-    if unknown is None or unknown:
-        raise ckpt.CheckpointError(f"agent config {path}: expected an object with the keys "
-                                   f"{', '.join(_KEYS)}; got {unknown or type(conf).__name__}")
-    every, threads = conf.get("model_every", 2), conf.get("threads", 1)
-    for key, value in (("model_every", every), ("threads", threads)):
-        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-            raise ckpt.CheckpointError(f"agent config {path}: {key} must be an int >= 1")
-    floors = conf.get("det_min_score", list(DEFAULT_DET_MIN_SCORE))
-    if isinstance(floors, (int, float)):
-        floors = [floors, floors]
-    if (not isinstance(floors, list) or len(floors) != 2
-            or not all(isinstance(f, (int, float)) and 0 <= f <= 1 for f in floors)):
-        raise ckpt.CheckpointError(f"agent config {path}: det_min_score must be a score in "
-                                   "[0, 1] or a [vehicle, pedestrian] pair of them")
-    fields = conf.get("controller", {})
-    if not isinstance(fields, dict):
-        raise ckpt.CheckpointError(f"agent config {path}: controller must be an object of "
-                                   "ControllerConfig fields")
-    try:
-        controller = controller_config(fields)
-    except ValueError as e:
-        raise ckpt.CheckpointError(f"agent config {path}: controller: {e}") from None
-    try:
-        navigator = navigator_fields(conf.get("navigator", {}))
-    except ValueError as e:
-        raise ckpt.CheckpointError(f"agent config {path}: navigator: {e}") from None
-    raw = Path(conf.get("checkpoint", default))
-    return AgentSettings(checkpoint=raw if raw.is_absolute() else path.parent / raw,
-                         model_every=every, det_min_score=(float(floors[0]), float(floors[1])),
-                         threads=threads, controller=controller, navigator=navigator)
-
-
-def navigator_config(checkpoint: dict[str, Any]) -> NavigatorConfig:
-    """The command rule of the data the checkpoint was trained on (its manifest summary's
-    ``navigator``; none: the default rule), so that the agent drives with its labels' rule.
-
-    Raises:
-        CheckpointError: a ``navigator`` entry with fields NavigatorConfig does not have.
-    """
-    fields = (checkpoint.get("manifest") or {}).get("navigator") or {}
-    try:
-        return NavigatorConfig(**fields)
-    except TypeError:
-        raise ckpt.CheckpointError(f"checkpoint data manifest: unknown navigator settings "
-                                   f"{sorted(fields)}") from None
 
 
 class InteractionNetAgent(AutonomousAgent):
@@ -203,7 +105,10 @@ class InteractionNetAgent(AutonomousAgent):
             CheckpointError: missing, corrupt or incompatible checkpoint / config.
         """
         # No torch compute here: the caller forks workers next.
-        ckpt.check_model(_resolve_config(path_to_conf_file, cls.default_checkpoint).checkpoint)
+        settings = _resolve_config(path_to_conf_file, cls.default_checkpoint)
+        ckpt.check_model(settings.checkpoint)
+        if settings.light_checkpoint is not None:
+            load_light(settings.light_checkpoint)
 
     def setup(self, path_to_conf_file: str | None) -> None:
         """Load the checkpoint; the agent stays on the SENSORS track."""
@@ -215,11 +120,14 @@ class InteractionNetAgent(AutonomousAgent):
                                                 det_min_score=self.settings.det_min_score)
         self.config = self.model.config
         self.controller = CollisionAwareController(self.settings.controller)
+        self.light = (None if self.settings.light_checkpoint is None
+                      else load_light(self.settings.light_checkpoint)[0])
+        self.light_p: float | None = None  # the light classifier's last probability
         self.navigator_config = dataclasses.replace(navigator_config(self.checkpoint),
                                                     **dict(self.settings.navigator))
         self._specs = self.sensors()
         self.projections = camera_projections(self._specs, self.config.image_hw)
-        self._rgb_ids = [s["id"] for s in self._specs if s["type"] == "sensor.camera.rgb"]
+        self._rgb_ids = [s["id"] for s in rig_cameras(self._specs)]
         self._lidar = next(s for s in self._specs if s["type"] == "sensor.lidar.ray_cast")
         self.navigator: RouteNavigator | None = None
         self.ticks = 0
@@ -232,11 +140,15 @@ class InteractionNetAgent(AutonomousAgent):
         self.sweeps = SweepBuffer(self.config.lidar_sweeps, self.config.sweep_gap_s)
 
     def sensors(self) -> list[dict]:
-        """The InteractionNet rig (3 RGB cameras, LiDAR, GNSS, IMU, speedometer)."""
-        from harness.sensors.specs import default_interactionnet_sensors
+        """The InteractionNet rig (3 RGB cameras, LiDAR, GNSS, IMU, speedometer), and the
+        telephoto camera when a light classifier is set."""
+        from harness.sensors.specs import default_interactionnet_sensors, telephoto_camera
 
-        every = getattr(self, "settings", AgentSettings()).model_every  # before setup: default
+        settings = getattr(self, "settings", AgentSettings())  # before setup: the default
+        every = settings.model_every
         specs = default_interactionnet_sensors()
+        if settings.light_checkpoint is not None:
+            specs.append(telephoto_camera())
         for s in specs:  # the cameras render only as often as the model reads them
             if s["type"] == "sensor.camera.rgb":
                 s["sensor_tick"] = every / SIM_HZ
@@ -309,6 +221,13 @@ class InteractionNetAgent(AutonomousAgent):
                                 run_bev_seg=False)  # the BEV map trains; it does not drive
         self.model_ms.append((time.perf_counter() - t0) * 1000.0)
         p = PlanForControl.from_output(out)
+        if self.light is not None:  # the telephoto classifier replaces the stop head
+            from harness.sensors.specs import TELEPHOTO_ID
+
+            image = light_input(np.asarray(input_data[TELEPHOTO_ID][1]), self.light.config)
+            with torch.no_grad():
+                self.light_p = float(torch.sigmoid(self.light(image[None]))[0])
+            p = dataclasses.replace(p, stop_probability=self.light_p)
         self._kept = {"pose": pose, "plan": p}
         times = timestamp + np.arange(1, p.plan.shape[0] + 1) / self.config.waypoint_hz
         others = _to_world(p.others_future, pose)  # (N, T, 2)

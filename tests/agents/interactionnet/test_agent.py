@@ -57,7 +57,7 @@ def test_missing_or_corrupt_checkpoint_is_a_clear_error(tmp_path):
     with pytest.raises(ckpt.CheckpointError, match="missing.pt does not exist"):
         InteractionNetAgent().setup(str(conf))
     conf.write_text(json.dumps({"routes": [], "checkpoint": "missing.pt"}))
-    with pytest.raises(ckpt.CheckpointError, match=r"navigator; got \[.routes.\]"):
+    with pytest.raises(ckpt.CheckpointError, match=r"light_checkpoint; got \[.routes.\]"):
         InteractionNetAgent.validate_setup(str(conf))
 
 
@@ -362,3 +362,48 @@ def test_every_shipped_agent_config_loads():
     assert points.controller == ControllerConfig(approach_decel=2.0, point_check=True)
     unstick = _resolve_config(str(shipped[[p.name for p in shipped].index("unstick.json")]))
     assert unstick.controller == ControllerConfig(stuck_ticks=600)
+
+
+@pytest.mark.parametrize("bias, brakes", [(10.0, True), (-10.0, False)])
+def test_a_light_classifier_reads_the_telephoto_and_replaces_the_stop_head(tiny, tmp_path, bias,
+                                                                           brakes):
+    from agents.api import Location, Rotation, Transform
+    from agents.interactionnet.light import LightClassifier, save_light
+    from harness.sensors.gnss import world_to_gnss
+    from harness.sensors.imu import compass
+
+    light = LightClassifier()
+    with torch.no_grad():  # a constant classifier: p = sigmoid(bias)
+        light.head[-1].weight.zero_()
+        light.head[-1].bias.fill_(bias)
+    save_light(tmp_path / "light.pt", light, {})
+    _save_tiny(tiny, tmp_path / "m.pt")
+    conf = tmp_path / "agent.json"
+    conf.write_text(json.dumps({"checkpoint": "m.pt", "light_checkpoint": "light.pt"}))
+    InteractionNetAgent.validate_setup(str(conf))
+    agent = InteractionNetAgent()
+    agent.setup(str(conf))
+    agent.model = _StraightModel(tiny, False)
+    tel = [s for s in agent.sensors() if s["id"] == "tel_rgb"]
+    assert [(s["width"], s["height"], s["fov"]) for s in tel] == [(480, 288, 40.0)]
+    assert len(agent._rgb_ids) == 3 and agent.projections.shape[0] == 3
+    pts = [(100.0, 50.0 + 10 * k) for k in range(20)]
+    gps = [(dict(zip(("lat", "lon", "z"), world_to_gnss(x, y, 0.0))), 4) for x, y in pts]
+    agent.set_global_plan(gps, [(Transform(Location(x, y), Rotation(yaw=90.0)), 4)
+                                for x, y in pts])
+    lat, lon, alt = world_to_gnss(100.0, 50.0, 2.4)
+    data = {"gps": (0, np.array([lat, lon, alt])),
+            "imu": (0, np.array([0, 0, 9.81, 0, 0, 0, compass(np.pi / 2)])),
+            "speed": (0, {"speed": 1.0}), "lidar": (0, np.zeros((10, 4), np.float32))}
+    for s in agent.sensors():
+        if s["type"] == "sensor.camera.rgb":
+            data[s["id"]] = (0, np.zeros((s["height"], s["width"], 3), np.uint8))
+    control = agent.run_step(data, 10.0)
+    assert agent.light_p == pytest.approx(float(torch.sigmoid(torch.tensor(bias))))
+    if brakes:
+        assert control.brake == 1.0 and agent.last_debug.stop_reason.value == "traffic"
+    else:
+        assert control.throttle > 0.0 and control.brake == 0.0
+    (tmp_path / "light.pt").write_bytes(b"\x00")
+    with pytest.raises(ckpt.CheckpointError, match="light classifier"):
+        InteractionNetAgent.validate_setup(str(conf))
