@@ -192,6 +192,41 @@ def _recalibrate(model: LightClassifier, frames: LightFrames, ids: np.ndarray, b
         m.momentum = 0.1
 
 
+def write_card(pt: Path, card: dict, data: list[str], val: list[str], command: str) -> Path:
+    """Write ``<pt>.json`` beside the checkpoint: its size and SHA-256, the classifier's
+    config, the training card, and the data manifest (suite, training routes, the routes it
+    was scored on, the collections' code versions). Returns the card's path."""
+    import dataclasses
+    import hashlib
+    import json
+
+    from harness.collect.storage import read_manifest
+
+    from .light import load_light
+
+    model, _ = load_light(pt)
+    mans = [read_manifest(Path(d)) for d in data]
+    vals = [read_manifest(Path(d)) for d in val]
+    suites = sorted({m["suite"] for m in mans + vals})
+    out = {
+        "file": pt.name, "bytes": pt.stat().st_size,
+        "sha256": hashlib.sha256(pt.read_bytes()).hexdigest(),
+        "config": json.loads(json.dumps(dataclasses.asdict(model.config))), "train": card,
+        "manifest": {
+            "suite": suites[0] if len(suites) == 1 else suites, "data_dir": data,
+            "train_routes": sorted({r for m in mans for r in m["routes"]}, key=str),
+            "val_routes": [],  # nothing was chosen by a score: epochs and threshold are fixed
+            "scored_on": {"data_dir": val,
+                          "routes": sorted({r for m in vals for r in m["routes"]}, key=str)},
+            "code_version": sorted({m["code_version"] for m in mans + vals}),
+            "frames": sum(int(m["counts"]["frames"]) for m in mans)},
+        "commands": [command],
+    }
+    path = pt.with_suffix(".json")
+    path.write_text(json.dumps(out, indent=2) + "\n", encoding="utf-8")
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description="Train the telephoto traffic-light classifier.")
     p.add_argument("--data", nargs="+", required=True, help="ib-collect --telephoto dirs")
@@ -222,7 +257,10 @@ def main(argv: list[str] | None = None) -> int:
         card["val_score"] = table[-1].strip()
         print("\n".join(table))
     save_light(Path(args.out), model, card)
-    print(f"wrote {args.out} ({math.ceil(Path(args.out).stat().st_size / 1024)} KiB)")
+    command = "python -m agents.interactionnet.light_train " + " ".join(
+        sys.argv[1:] if argv is None else argv)
+    side = write_card(Path(args.out), card, args.data, args.val, command)
+    print(f"wrote {args.out} ({math.ceil(Path(args.out).stat().st_size / 1024)} KiB) and {side}")
     return 0
 
 

@@ -19,18 +19,23 @@ from metrics.records import RouteResult, RouteStatus
 
 
 def write_random_collection(root: str | Path, frames_per_route: tuple[int, ...] = (3,),
-                            horizon: int = 20, frames_per_shard: int = 2
-                            ) -> list[FrameSample]:
+                            horizon: int = 20, frames_per_shard: int = 2,
+                            telephoto: bool = False) -> list[FrameSample]:
     """Write routes ``"0"``, ``"1"``, ... of random frames into ``root``; each route's last
-    frame has no future (as at a route end). Returns the frames written."""
+    frame has no future (as at a route end); with ``telephoto`` each frame also has a random
+    480x288 telephoto image, last (as ``ib-collect --telephoto`` records). Returns the
+    frames written."""
     root = Path(root)
-    m = new_manifest("random", "none", 4.0, horizon, 20.0, recorded_sensors(),
+    m = new_manifest("random", "none", 4.0, horizon, 20.0, recorded_sensors(telephoto),
                      frames_per_shard, 90)
     frames = []
     for r, n in enumerate(frames_per_route):
         w = RouteWriter(root, str(r), frames_per_shard=frames_per_shard)
         for i in range(n):
             f = random_frame(seed=10 * r + i, route=str(r), index=i, horizon=horizon)
+            if telephoto:
+                tel = np.random.default_rng(i).integers(0, 256, (288, 480, 3), np.uint8)
+                f = dataclasses.replace(f, rgb=(*f.rgb, tel))
             if i == n - 1:
                 f = dataclasses.replace(f, ego_future_valid=np.zeros(horizon, bool))
             w.add(f)

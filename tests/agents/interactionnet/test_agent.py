@@ -362,6 +362,12 @@ def test_every_shipped_agent_config_loads():
     assert points.controller == ControllerConfig(approach_decel=2.0, point_check=True)
     unstick = _resolve_config(str(shipped[[p.name for p in shipped].index("unstick.json")]))
     assert unstick.controller == ControllerConfig(stuck_ticks=600)
+    for name, controller in (("light.json", ControllerConfig()),
+                             ("approach-light.json", ControllerConfig(approach_decel=2.0))):
+        light = _resolve_config(str(shipped[[p.name for p in shipped].index(name)]))
+        assert light.light_checkpoint.resolve() == (
+            Path(ckpt.__file__).parent / "checkpoints" / "light.pt").resolve()
+        assert light.controller == controller
 
 
 @pytest.mark.parametrize("bias, brakes", [(10.0, True), (-10.0, False)])

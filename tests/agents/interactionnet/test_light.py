@@ -23,6 +23,7 @@ from agents.interactionnet.light import (
 from agents.interactionnet.light_train import (
     LightFrames,
     hazard_group,
+    main,
     predict,
     score_table,
     train,
@@ -122,3 +123,26 @@ def test_score_table_counts_by_hand():
     assert rows[2] == "| a | 2 | 1.00 | 0.55 | 0.50 |"
     assert rows[-1].strip() == ("recall 0.500 (1/2), precision 0.500 over 3 labelled frames, "
                                 "threshold 0.5")
+
+
+def test_main_writes_the_checkpoint_and_its_card(tmp_path, capsys):
+    import json
+
+    from harness.collect.synthetic import write_random_collection
+
+    data = tmp_path / "tel"
+    write_random_collection(data, frames_per_route=(3, 2), telephoto=True)
+    out = tmp_path / "light.pt"
+    assert main(["--data", str(data), "--val", str(data), "--out", str(out), "--epochs", "1",
+                 "--threads", "1"]) == 0
+    model, card = load_light(out)
+    assert card["frames"] == 5 and card["epochs"] == 1
+    side = json.loads(out.with_suffix(".json").read_text())
+    assert side["manifest"]["train_routes"] == ["0", "1"] and side["manifest"]["val_routes"] == []
+    assert side["bytes"] == out.stat().st_size and side["config"]["rows"] == [0, 160]
+    assert "recall" in capsys.readouterr().out
+    plain = tmp_path / "plain"
+    write_random_collection(plain, frames_per_route=(2,))
+    assert main(["--data", str(plain), "--out", str(tmp_path / "x.pt")]) == 2
+    assert "collect with ib-collect --telephoto" in capsys.readouterr().err
+    assert not (tmp_path / "x.pt").exists()
