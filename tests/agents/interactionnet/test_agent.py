@@ -1,9 +1,8 @@
-"""InteractionNetAgent: sensors, checkpoint errors, a few closed-loop ticks in the World."""
+"""InteractionNetAgent: sensors, checkpoint errors, the light classifier, closed-loop ticks."""
 
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -59,28 +58,6 @@ def test_missing_or_corrupt_checkpoint_is_a_clear_error(tmp_path):
     conf.write_text(json.dumps({"routes": [], "checkpoint": "missing.pt"}))
     with pytest.raises(ckpt.CheckpointError, match=r"light_checkpoint; got \[.routes.\]"):
         InteractionNetAgent.validate_setup(str(conf))
-
-
-@pytest.mark.parametrize("conf, words", [
-    ({"model_every": 0}, "model_every must be an int >= 1"),
-    ({"threads": 1.5}, "threads must be an int >= 1"),
-    ({"det_min_score": [0.4]}, "det_min_score must be"),
-    ({"det_min_score": 1.5}, "det_min_score must be"),
-    ({"controller": [1]}, "controller must be an object"),
-    ({"controller": {"approach_decel": -2.0}}, "controller: ControllerConfig.approach_decel"),
-    ({"controller": {"margin": 1.0}}, "controller: ControllerConfig has no numeric field"),
-    ({"navigator": [1]}, "navigator: must be an object of NavigatorConfig fields"),
-    ({"navigator": {"hold": True}}, "navigator: unknown field 'hold'"),
-    ({"navigator": {"hold_turns": 1}}, "navigator: hold_turns must be true or false"),
-    ({"navigator": {"reach_m": 0}}, "navigator: reach_m must be a number > 0"),
-    ({"navigator": {"window_m": True}}, "navigator: window_m must be a number > 0"),
-    ({"navigator": {"hold_exit_m": -1}}, "navigator: hold_exit_m must be a number >= 0"),
-])
-def test_agent_config_values_are_checked(tmp_path, conf, words):
-    path = tmp_path / "agent.json"
-    path.write_text(json.dumps(conf))
-    with pytest.raises(ckpt.CheckpointError, match=words):
-        InteractionNetAgent.validate_setup(str(path))
 
 
 def test_each_ablation_agent_loads_its_own_shipped_checkpoint(tmp_path):
@@ -262,21 +239,17 @@ class _StraightModel(torch.nn.Module):
         return out, None
 
 
-@pytest.mark.parametrize("crossing", [False, True])
-def test_wrapper_turns_a_plan_into_control_and_world_predictions(tiny, tmp_path, crossing):
+def _one_tick_north(agent):
+    """One ``run_step`` with the ego at world (100, 50) facing north on a route straight north,
+    speed 1 m/s, black images on every declared camera; returns the control."""
+    from agents.api import Location, Rotation, Transform
     from harness.sensors.gnss import world_to_gnss
     from harness.sensors.imu import compass
 
-    agent = InteractionNetAgent()
-    agent.setup(str(_save_tiny(tiny, tmp_path / "m.pt")))
-    agent.model = _StraightModel(tiny, crossing)
-    # Ego at world (100, 50) facing north; route straight north.
     pts = [(100.0, 50.0 + 10 * k) for k in range(20)]
     gps = [(dict(zip(("lat", "lon", "z"), world_to_gnss(x, y, 0.0))), 4) for x, y in pts]
-    from agents.api import Location, Rotation, Transform
-
-    world = [(Transform(Location(x, y), Rotation(yaw=90.0)), 4) for x, y in pts]
-    agent.set_global_plan(gps, world)
+    agent.set_global_plan(gps, [(Transform(Location(x, y), Rotation(yaw=90.0)), 4)
+                                for x, y in pts])
     lat, lon, alt = world_to_gnss(100.0, 50.0, 2.4)
     data = {"gps": (0, np.array([lat, lon, alt])),
             "imu": (0, np.array([0, 0, 9.81, 0, 0, 0, compass(np.pi / 2)])),
@@ -284,7 +257,15 @@ def test_wrapper_turns_a_plan_into_control_and_world_predictions(tiny, tmp_path,
     for s in agent.sensors():
         if s["type"] == "sensor.camera.rgb":
             data[s["id"]] = (0, np.zeros((s["height"], s["width"], 3), np.uint8))
-    control = agent.run_step(data, 10.0)
+    return agent.run_step(data, 10.0)
+
+
+@pytest.mark.parametrize("crossing", [False, True])
+def test_wrapper_turns_a_plan_into_control_and_world_predictions(tiny, tmp_path, crossing):
+    agent = InteractionNetAgent()
+    agent.setup(str(_save_tiny(tiny, tmp_path / "m.pt")))
+    agent.model = _StraightModel(tiny, crossing)
+    control = _one_tick_north(agent)
     if crossing:  # the crossing vehicle's predicted box meets the plan: forced stop
         assert control.brake == 1.0 and control.throttle == 0.0
         assert agent.last_debug.stop_reason.value == "collision"
@@ -347,36 +328,10 @@ def test_lidar_points_reach_the_model_in_the_ego_frame_and_inside_the_grid(tiny,
     assert x.point_batch.tolist() == [0, 0]
 
 
-def test_every_shipped_agent_config_loads():
-    from agents.interactionnet.agent import _resolve_config
-
-    shipped = sorted((Path(ckpt.__file__).parent / "configs").glob("*.json"))
-    assert {p.name for p in shipped} >= {"approach.json", "approach-hold.json"}
-    for path in shipped:
-        InteractionNetAgent.validate_setup(str(path))
-    held = _resolve_config(str(shipped[[p.name for p in shipped].index("approach-hold.json")]))
-    assert held.navigator == (("hold_turns", True),)
-    assert held.controller == ControllerConfig(approach_decel=2.0)
-    points = _resolve_config(str(shipped[[p.name for p in shipped].index(
-        "approach-hold-points.json")]))
-    assert points.controller == ControllerConfig(approach_decel=2.0, point_check=True)
-    unstick = _resolve_config(str(shipped[[p.name for p in shipped].index("unstick.json")]))
-    assert unstick.controller == ControllerConfig(stuck_ticks=600)
-    for name, controller in (("light.json", ControllerConfig()),
-                             ("approach-light.json", ControllerConfig(approach_decel=2.0))):
-        light = _resolve_config(str(shipped[[p.name for p in shipped].index(name)]))
-        assert light.light_checkpoint.resolve() == (
-            Path(ckpt.__file__).parent / "checkpoints" / "light.pt").resolve()
-        assert light.controller == controller
-
-
 @pytest.mark.parametrize("bias, brakes", [(10.0, True), (-10.0, False)])
 def test_a_light_classifier_reads_the_telephoto_and_replaces_the_stop_head(tiny, tmp_path, bias,
                                                                            brakes):
-    from agents.api import Location, Rotation, Transform
     from agents.interactionnet.light import LightClassifier, save_light
-    from harness.sensors.gnss import world_to_gnss
-    from harness.sensors.imu import compass
 
     light = LightClassifier()
     with torch.no_grad():  # a constant classifier: p = sigmoid(bias)
@@ -393,18 +348,7 @@ def test_a_light_classifier_reads_the_telephoto_and_replaces_the_stop_head(tiny,
     tel = [s for s in agent.sensors() if s["id"] == "tel_rgb"]
     assert [(s["width"], s["height"], s["fov"]) for s in tel] == [(480, 288, 40.0)]
     assert len(agent._rgb_ids) == 3 and agent.projections.shape[0] == 3
-    pts = [(100.0, 50.0 + 10 * k) for k in range(20)]
-    gps = [(dict(zip(("lat", "lon", "z"), world_to_gnss(x, y, 0.0))), 4) for x, y in pts]
-    agent.set_global_plan(gps, [(Transform(Location(x, y), Rotation(yaw=90.0)), 4)
-                                for x, y in pts])
-    lat, lon, alt = world_to_gnss(100.0, 50.0, 2.4)
-    data = {"gps": (0, np.array([lat, lon, alt])),
-            "imu": (0, np.array([0, 0, 9.81, 0, 0, 0, compass(np.pi / 2)])),
-            "speed": (0, {"speed": 1.0}), "lidar": (0, np.zeros((10, 4), np.float32))}
-    for s in agent.sensors():
-        if s["type"] == "sensor.camera.rgb":
-            data[s["id"]] = (0, np.zeros((s["height"], s["width"], 3), np.uint8))
-    control = agent.run_step(data, 10.0)
+    control = _one_tick_north(agent)
     assert agent.light_p == pytest.approx(float(torch.sigmoid(torch.tensor(bias))))
     if brakes:
         assert control.brake == 1.0 and agent.last_debug.stop_reason.value == "traffic"

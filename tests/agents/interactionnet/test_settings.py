@@ -1,0 +1,55 @@
+"""The agent's settings (``--agent-config``): values checked, every shipped config loads."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from agents.interactionnet import checkpoint as ckpt
+from agents.interactionnet.agent import InteractionNetAgent
+from agents.interactionnet.controller_config import ControllerConfig
+from agents.interactionnet.settings import _resolve_config
+
+
+@pytest.mark.parametrize("conf, words", [
+    ({"model_every": 0}, "model_every must be an int >= 1"),
+    ({"threads": 1.5}, "threads must be an int >= 1"),
+    ({"det_min_score": [0.4]}, "det_min_score must be"),
+    ({"det_min_score": 1.5}, "det_min_score must be"),
+    ({"controller": [1]}, "controller must be an object"),
+    ({"controller": {"approach_decel": -2.0}}, "controller: ControllerConfig.approach_decel"),
+    ({"controller": {"margin": 1.0}}, "controller: ControllerConfig has no numeric field"),
+    ({"navigator": [1]}, "navigator: must be an object of NavigatorConfig fields"),
+    ({"navigator": {"hold": True}}, "navigator: unknown field 'hold'"),
+    ({"navigator": {"hold_turns": 1}}, "navigator: hold_turns must be true or false"),
+    ({"navigator": {"reach_m": 0}}, "navigator: reach_m must be a number > 0"),
+    ({"navigator": {"window_m": True}}, "navigator: window_m must be a number > 0"),
+    ({"navigator": {"hold_exit_m": -1}}, "navigator: hold_exit_m must be a number >= 0"),
+])
+def test_agent_config_values_are_checked(tmp_path, conf, words):
+    path = tmp_path / "agent.json"
+    path.write_text(json.dumps(conf))
+    with pytest.raises(ckpt.CheckpointError, match=words):
+        InteractionNetAgent.validate_setup(str(path))
+
+
+def test_every_shipped_agent_config_loads():
+    shipped = sorted((Path(ckpt.__file__).parent / "configs").glob("*.json"))
+    assert {p.name for p in shipped} >= {"approach.json", "approach-hold.json"}
+    for path in shipped:
+        InteractionNetAgent.validate_setup(str(path))
+    held = _resolve_config(str(shipped[[p.name for p in shipped].index("approach-hold.json")]))
+    assert held.navigator == (("hold_turns", True),)
+    assert held.controller == ControllerConfig(approach_decel=2.0)
+    points = _resolve_config(str(shipped[[p.name for p in shipped].index(
+        "approach-hold-points.json")]))
+    assert points.controller == ControllerConfig(approach_decel=2.0, point_check=True)
+    unstick = _resolve_config(str(shipped[[p.name for p in shipped].index("unstick.json")]))
+    assert unstick.controller == ControllerConfig(stuck_ticks=600)
+    light_pt = (Path(ckpt.__file__).parent / "checkpoints" / "light.pt").resolve()
+    for name, decel in (("light.json", 0.0), ("approach-light.json", 2.0)):
+        light = _resolve_config(str(shipped[[p.name for p in shipped].index(name)]))
+        assert light.light_checkpoint.resolve() == light_pt
+        assert light.controller == ControllerConfig(approach_decel=decel)
