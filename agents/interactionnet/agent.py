@@ -46,6 +46,7 @@ import numpy as np
 import torch
 
 from agents.api import AutonomousAgent, Track, VehicleControl
+from harness.sensors.specs import TELEPHOTO_ID
 
 from . import checkpoint as ckpt
 from .controller import CollisionAwareController, ControllerDebug, PlanForControl
@@ -222,8 +223,6 @@ class InteractionNetAgent(AutonomousAgent):
         self.model_ms.append((time.perf_counter() - t0) * 1000.0)
         p = PlanForControl.from_output(out)
         if self.light is not None:  # the telephoto classifier replaces the stop head
-            from harness.sensors.specs import TELEPHOTO_ID
-
             image = light_input(np.asarray(input_data[TELEPHOTO_ID][1]), self.light.config)
             with torch.no_grad():
                 self.light_p = float(torch.sigmoid(self.light(image[None]))[0])

@@ -26,6 +26,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from harness.world.layout import LightState
+
 from .checkpoint import CheckpointError
 
 STOP_LINE_M = 15.0
@@ -36,8 +38,8 @@ IGNORE_M = 30.0
 out of the loss: the image hardly differs from one a few metres closer."""
 LIGHT = 1
 """``hazard_kind`` of a traffic light (the collector's code; 2 is a stop sign)."""
-RED, YELLOW = 0, 1
-"""``hazard_state`` codes (``harness.world.layout.LightState``)."""
+STOP_STATES = (int(LightState.RED), int(LightState.YELLOW))
+"""``hazard_state`` codes that make a positive."""
 
 
 @dataclass(frozen=True)
@@ -111,7 +113,7 @@ def light_label(kind: int, state: int, distance: float) -> float:
     too when it can). Red or yellow up to :data:`IGNORE_M` ahead: NaN. Everything else,
     green lights, stop signs, a light behind the stop line, none: 0.
     """
-    if kind != LIGHT or state not in (RED, YELLOW) or not math.isfinite(distance):
+    if kind != LIGHT or state not in STOP_STATES or not math.isfinite(distance):
         return 0.0
     if 0.0 <= distance <= STOP_LINE_M:
         return 1.0
