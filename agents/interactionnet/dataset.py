@@ -22,7 +22,11 @@ Per item (frames: ego, x forward, y right, m):
   be a whole multiple); samples whose ego future is incomplete (the last seconds of a
   route) are left out unless ``require_full_future=False`` (then missing steps repeat the
   last known position); other vehicles are kept only with their whole future known (LAV:
-  agents visible in all T + 1 frames).
+  agents visible in all T + 1 frames);
+- ``drop_light_stops``: the frames whose light label is not 0 (:func:`~.light.light_label`:
+  a red or yellow light with its stop line 0 to 30 m ahead) are left out, so a planner
+  trained on the rest never learns to stand for a light it cannot see; the telephoto
+  classifier (the agent's ``light_checkpoint``) is then the only light stop.
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ from harness.sensors.semantic import ERFNET_LUT
 from harness.sensors.specs import TELEPHOTO_ID
 
 from .config import DetClass, InteractionNetConfig
+from .light import light_label
 from .navigation import behavior
 from .painting import camera_from_ego, pinhole_intrinsics, projection_matrix, scale_projection
 from .records import InteractionNetInput, InteractionNetTargets
@@ -132,6 +137,8 @@ class InteractionNetDataset(Dataset):
         config: the model config (resolutions, ranges, T and rate).
         routes: only these route ids (None: all complete routes).
         require_full_future: leave out frames whose ego future is shorter than T.
+        drop_light_stops: leave out the frames of :func:`light_stop_frames`; ``dropped``
+            counts them.
 
     Raises:
         harness.collect.storage.StorageError: not a readable collection.
@@ -139,7 +146,8 @@ class InteractionNetDataset(Dataset):
     """
 
     def __init__(self, root: str | Path, config: InteractionNetConfig,
-                 routes: list[str] | None = None, require_full_future: bool = True) -> None:
+                 routes: list[str] | None = None, require_full_future: bool = True,
+                 drop_light_stops: bool = False) -> None:
         self.root, self.config = Path(root), config
         self.manifest = read_manifest(self.root)
         fps = float(self.manifest["frames_per_second"])
@@ -160,6 +168,11 @@ class InteractionNetDataset(Dataset):
             index = index[index["route"].isin([str(r) for r in routes])]
         if require_full_future:
             index = index[index["future_steps"] >= self.need]
+        self.dropped = 0
+        if drop_light_stops:
+            stops = light_stop_frames(self.root, index)
+            self.dropped = int(stops.sum())
+            index = index[~stops]
         self.index = index.reset_index(drop=True)
         gap = config.sweep_gap_s * fps
         if config.lidar_sweeps > 1 and (abs(gap - round(gap)) > 1e-6 or round(gap) < 1):
@@ -249,6 +262,23 @@ class InteractionNetDataset(Dataset):
             then = np.ascontiguousarray(m["lidar"].T, dtype=np.float32)
             out.append(move_sweep(then, m["ego_pose"], f.ego_pose))
         return out
+
+
+def light_stop_frames(root: Path, index) -> np.ndarray:
+    """(len(index),) bool: the frames of ``index`` (rows of the collection's index) whose
+    recorded hazard has a light label other than 0: a red or yellow light with its stop
+    line 0 to 30 m ahead, where the expert slows or stands for it."""
+    shards = ShardCache(root)
+    try:
+        out = np.zeros(len(index), bool)
+        for k, (sh, i) in enumerate(zip(index["shard"], index["index"])):
+            m = shards.members(str(sh), int(i),
+                               only=("hazard_kind", "hazard_state", "hazard_distance"))
+            out[k] = light_label(int(m["hazard_kind"]), int(m["hazard_state"]),
+                                 float(m["hazard_distance"])) != 0.0
+    finally:
+        shards.close()
+    return out
 
 
 def _pad_future(xy: np.ndarray, valid: np.ndarray) -> np.ndarray:

@@ -69,6 +69,8 @@ class TrainSettings:
         val_fraction: share of routes held out for validation (whole routes).
         max_batches: cap on steps per epoch (None: the whole training set).
         seed: torch seed. threads: torch threads. loader_workers: DataLoader workers.
+        drop_light_stops: leave out the frames where the expert slows or stands for a red
+            or yellow light (training and validation; :func:`.dataset.light_stop_frames`).
     """
 
     stages: tuple[Stage, ...]
@@ -82,6 +84,7 @@ class TrainSettings:
     seed: int = 0
     threads: int = 1
     loader_workers: int = 0
+    drop_light_stops: bool = False
 
 
 def stage_parameters(model: InteractionNet, stage: Stage) -> list[torch.nn.Parameter]:
@@ -164,8 +167,13 @@ def train(config: InteractionNetConfig, data: Path, out: Path, settings: TrainSe
     torch.set_num_threads(settings.threads)
     full = InteractionNetDataset(data, config)
     train_ids, val_ids = route_split(list(full.index["route"].astype(str)), settings.val_fraction)
-    train_set = InteractionNetDataset(data, config, routes=train_ids)
-    val_set = InteractionNetDataset(data, config, routes=val_ids) if val_ids else None
+    drop = settings.drop_light_stops
+    train_set = InteractionNetDataset(data, config, routes=train_ids, drop_light_stops=drop)
+    val_set = (InteractionNetDataset(data, config, routes=val_ids, drop_light_stops=drop)
+               if val_ids else None)
+    if drop and not quiet:
+        print(f"{PROG}: --drop-light-stops left out {train_set.dropped} training and "
+              f"{val_set.dropped if val_set else 0} validation frames", file=sys.stderr)
     if len(train_set) == 0:
         raise ValueError(f"{data}: no frame with a full {config.num_waypoints}-step future")
     g = torch.Generator().manual_seed(settings.seed)
@@ -181,7 +189,8 @@ def train(config: InteractionNetConfig, data: Path, out: Path, settings: TrainSe
     manifest.update(data_dir=str(data), train_routes=train_ids, val_routes=val_ids)
     payload: dict = {"config": ckpt.config_to_dict(config), "manifest": manifest,
                      "train": {**{k: getattr(settings, k) for k in ("batch_size", "lr",
-                               "step_size", "gamma", "val_fraction", "max_batches", "seed")},
+                               "step_size", "gamma", "val_fraction", "max_batches", "seed",
+                               "drop_light_stops")},
                                "stages": [s.value for s in settings.stages],
                                "epochs": list(settings.epochs)},
                      "stages_done": [], "history": [], "step": 0}
@@ -191,6 +200,9 @@ def train(config: InteractionNetConfig, data: Path, out: Path, settings: TrainSe
         if resumed["config"] != payload["config"]:
             raise ckpt.CheckpointError(f"{out / 'last.pt'} was trained with another config "
                                        "(preset / ablation); use another --out")
+        if resumed["train"].get("drop_light_stops", False) != settings.drop_light_stops:
+            raise ckpt.CheckpointError(f"{out / 'last.pt'} was trained with another "
+                                       "--drop-light-stops; use another --out")
         model.load_state_dict(resumed["model"])
         payload.update(stages_done=list(resumed["stages_done"]),
                        history=list(resumed["history"]), step=int(resumed["step"]))
@@ -280,6 +292,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "change-left change-right); default uniform, LAV: 5 5 5 1 1 1")
     p.add_argument("--branch-plan-weight", type=float, metavar="W",
                    help="also L1 on the commanded branch before refinement (default 0)")
+    p.add_argument("--drop-light-stops", action="store_true",
+                   help="leave out the frames with a red or yellow light 0-30 m ahead, so the "
+                        "planner never learns to stand for one (pair with the agent's "
+                        "light_checkpoint)")
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--val-fraction", type=float, default=0.1)
@@ -325,7 +341,8 @@ def _settings(args: argparse.Namespace) -> tuple[InteractionNetConfig, TrainSett
                              lr=args.lr, val_fraction=args.val_fraction,
                              max_batches=args.max_batches, seed=args.seed,
                              threads=args.threads or cores or 1,
-                             loader_workers=args.loader_workers)
+                             loader_workers=args.loader_workers,
+                             drop_light_stops=args.drop_light_stops)
     out = Path(args.out) if args.out else Path("runs") / "interactionnet" / config.name
     return config, settings, out
 

@@ -7,6 +7,7 @@ route. Not training data (see :func:`harness.collect.sample.random_frame`).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -20,11 +21,14 @@ from metrics.records import RouteResult, RouteStatus
 
 def write_random_collection(root: str | Path, frames_per_route: tuple[int, ...] = (3,),
                             horizon: int = 20, frames_per_shard: int = 2,
-                            telephoto: bool = False) -> list[FrameSample]:
+                            telephoto: bool = False,
+                            hazard: Callable[[int, int], tuple[int, int, float]] | None = None
+                            ) -> list[FrameSample]:
     """Write routes ``"0"``, ``"1"``, ... of random frames into ``root``; each route's last
     frame has no future (as at a route end); with ``telephoto`` each frame also has a random
-    480x288 telephoto image, last (as ``ib-collect --telephoto`` records). Returns the
-    frames written."""
+    480x288 telephoto image, last (as ``ib-collect --telephoto`` records); ``hazard(route,
+    index)`` gives a frame's ``(hazard_kind, hazard_state, hazard_distance)`` (default: a red
+    light 12.5 m ahead). Returns the frames written."""
     root = Path(root)
     m = new_manifest("random", "none", 4.0, horizon, 20.0, recorded_sensors(telephoto),
                      frames_per_shard, 90)
@@ -36,6 +40,10 @@ def write_random_collection(root: str | Path, frames_per_route: tuple[int, ...] 
             if telephoto:
                 tel = np.random.default_rng(i).integers(0, 256, (288, 480, 3), np.uint8)
                 f = dataclasses.replace(f, rgb=(*f.rgb, tel))
+            if hazard is not None:
+                kind, state, dist = hazard(r, i)
+                f = dataclasses.replace(f, hazard_kind=kind, hazard_state=state,
+                                        hazard_distance=dist)
             if i == n - 1:
                 f = dataclasses.replace(f, ego_future_valid=np.zeros(horizon, bool))
             w.add(f)

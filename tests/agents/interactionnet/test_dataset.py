@@ -131,3 +131,17 @@ def test_sweep_gap_must_be_whole_recorded_frames(tmp_path, tiny):
     with pytest.raises(ValueError, match="not whole frames apart"):
         InteractionNetDataset(tmp_path, dataclasses.replace(with_sweeps(tiny, 3), sweep_gap_s=0.3))
     assert InteractionNetDataset(tmp_path, tiny)[0].points.shape[1] == 4  # the paper's one sweep
+
+
+def test_drop_light_stops_leaves_out_red_and_yellow_lights_up_to_30_m(tmp_path, tiny):
+    # frame index -> hazard: red 5 m, yellow 25 m, green 5 m, red 40 m, stop sign 5 m,
+    # red behind the line, none; the 8th frame has no future.
+    table = [(1, 0, 5.0), (1, 1, 25.0), (1, 2, 5.0), (1, 0, 40.0), (2, -1, 5.0),
+             (1, 0, -2.0), (0, -1, float("inf")), (0, -1, float("inf"))]
+    write_random_collection(tmp_path, (8,), frames_per_shard=3,
+                            hazard=lambda r, i: table[i])
+    every = InteractionNetDataset(tmp_path, tiny)
+    kept = InteractionNetDataset(tmp_path, tiny, drop_light_stops=True)
+    assert len(every) == 7 and every.dropped == 0
+    assert kept.dropped == 2 and kept.index["index"].tolist() == [2, 3, 4, 5, 6]
+    assert kept[0].speed == every[2].speed  # items still read the right frames

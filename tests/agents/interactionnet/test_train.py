@@ -75,6 +75,21 @@ def test_resume_continues_the_epoch_count(tiny, data, tmp_path):
     assert lr == pytest.approx(3e-4)  # StepLR: halves after 3 epochs, not yet
 
 
+def test_drop_light_stops_trains_on_the_rest_and_is_a_resume_key(tiny, tmp_path):
+    root = tmp_path / "lights"  # even frames: a red light 5 m ahead; odd: no hazard
+    write_random_collection(root, (5, 5), hazard=lambda r, i: (
+        (1, 0, 5.0) if i % 2 == 0 else (0, -1, float("inf"))))
+    out = tmp_path / "run"
+    drop = replace(_settings((Stage.PERCEPTION,), (1,)), drop_light_stops=True, max_batches=None)
+    train(tiny, root, out, drop, quiet=True)
+    meta = ckpt.load(out / "last.pt")
+    assert meta["train"]["drop_light_stops"] is True
+    assert meta["history"][0]["step"] == 1  # 2 odd frames with a full future, batch 2
+    with pytest.raises(ckpt.CheckpointError, match="drop-light-stops"):
+        train(tiny, root, out, replace(drop, drop_light_stops=False, epochs=(2,)),
+              resume=True, quiet=True)
+
+
 @pytest.mark.parametrize("variant", [Ablation.I, Ablation.II, Ablation.III])
 def test_an_ablation_starts_from_the_full_models_perception(tiny, data, tmp_path, variant):
     out = tmp_path / "full"
