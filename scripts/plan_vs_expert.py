@@ -29,6 +29,13 @@ its recorded future (``x`` of its centre then, minus half its length): a plan th
 drive into it, which the collision check then has to stop. Neighbouring frames are 0.25 s
 apart and not independent, so the standard errors are smaller than the data warrant.
 
+**Hazard ahead** (every frame): the frames grouped by the recorded light or stop sign ahead
+and whether the expert stood (:func:`agents.interactionnet.light_train.hazard_group`, as
+``scripts/stop_head_audit.py`` groups them); per group the expert's and the plan's path
+length and the share of plans that stand (path under ``--standing-m``). A planner that
+learned to stand where the expert stood for a light it cannot see stands at green lights
+and with no hazard too.
+
 **Twins** (``--frames twins``: the shifted twins of an ``ib-collect --augment`` directory,
 whose recorded future rejoins the expert's path over ``recover_m``): ``shift``, the expert's
 recorded position seen from the twin (m, right positive: a twin shifted left has its path
@@ -193,6 +200,22 @@ def lead_table(rows: list[dict]) -> list[str]:
     return out
 
 
+def hazard_table(rows: list[dict], standing_m: float) -> list[str]:
+    """The hazard table: per hazard group, path lengths and the share of standing plans."""
+    out = ["hazard ahead, stop line, expert      frames  expert path m    plan path m"
+           f"      plan under {standing_m:g} m"]
+    by: dict[str, list[dict]] = defaultdict(list)
+    for r in rows:
+        by[r["hazard"]].append(r)
+    for g in sorted(by):
+        rs = by[g]
+        stands = sum(r["plan_m"] < standing_m for r in rs)
+        out.append(f"{g:<35} {len(rs):>6}  {_mean_se([r['expert_m'] for r in rs]):>13}  "
+                   f"{_mean_se([r['plan_m'] for r in rs]):>13}    "
+                   f"{stands} ({100 * stands / len(rs):.0f} %)")
+    return out
+
+
 def twin_shifts(index) -> dict[int, float]:
     """Dataset row -> ``shift`` (see the module doc) for every twin row of ``index`` (a
     dataset's index: ``route``, ``index``, ``ego_x``, ``ego_y``, ``ego_yaw``)."""
@@ -235,10 +258,15 @@ def measure(model, ds, frames, args, towns: dict[str, str],
     is long enough, the curve measures (see the module doc); for twins (``shifts``: dataset
     row -> shift) also ``shift`` and ``back``."""
     from agents.interactionnet.dataset import collate
+    from agents.interactionnet.light_train import hazard_group
+    from harness.collect.storage import ShardCache
 
-    rows = []
+    rows, shards = [], ShardCache(ds.root)
     with torch.no_grad():
         for i in frames:
+            at = ds.index.iloc[i]
+            h = shards.members(str(at["shard"]), int(at["index"]), only=(
+                "hazard_kind", "hazard_state", "hazard_distance"))
             batch, targets = collate([ds[i]], ds.projections)
             out, _ = model(batch, run_bev_seg=False)
             plan = out.jpp.ego_plan[0].numpy().astype(float)  # (T, 2)
@@ -253,6 +281,8 @@ def measure(model, ds, frames, args, towns: dict[str, str],
             row = {"route": route, "town": towns.get(route, "?"), "ade": float(err.mean()),
                    "fde": float(err[-1]),
                    "lead": lead_group(lead, args.bin_m), "expert_m": path_length(expert),
+                   "hazard": hazard_group(int(h["hazard_kind"]), int(h["hazard_state"]),
+                                          float(h["hazard_distance"]), float(at["speed"])),
                    "plan_m": path_length(plan),
                    "past": None if lead is None else bool(plan[-1, 0] > lead[1])}
             if row["expert_m"] >= args.min_path_m:
@@ -265,15 +295,17 @@ def measure(model, ds, frames, args, towns: dict[str, str],
                 if shift is not None and abs(shift) > 1e-6:
                     row.update(shift=shift, back=1.0 + row["offT"] / shift)
             rows.append(row)
+    shards.close()
     return rows
 
 
-def report(rows: list[dict], header: str) -> list[str]:
-    """Both tables for ``rows`` (and the twins table if they are twins)."""
+def report(rows: list[dict], header: str, standing_m: float = 1.0) -> list[str]:
+    """The tables for ``rows`` (and the twins table if they are twins)."""
     curves = [r for r in rows if "group" in r]
     twins = ["twins:", *twin_table(rows)] if any("back" in r for r in rows) else []
     return [header, "curves:", *table(curves, "group"), "car ahead:", *lead_table(rows),
-            *twins, f"plan against the expert over {len(rows)} frames: ADE "
+            "hazard ahead:", *hazard_table(rows, standing_m), *twins,
+            f"plan against the expert over {len(rows)} frames: ADE "
             f"{_mean_se([r['ade'] for r in rows])} m, FDE {_mean_se([r['fde'] for r in rows])} m"]
 
 
@@ -313,10 +345,11 @@ def main(argv: list[str] | None = None) -> int:
         print("\n".join(report(rows, (
             f"{pt}: {len(rows)} {args.frames} frames of {args.data} (1 in {args.every} of "
             f"those with a full future); curves: the {n_curves} with an expert path >= "
-            f"{args.min_path_m:g} m, by expert turn > {args.turn_deg:g} deg"))))
+            f"{args.min_path_m:g} m, by expert turn > {args.turn_deg:g} deg"), args.standing_m)))
         if args.by_town:
             for town in sorted({r["town"] for r in rows}):
-                print("\n".join(report([r for r in rows if r["town"] == town], f"-- {town}")))
+                print("\n".join(report([r for r in rows if r["town"] == town], f"-- {town}",
+                                       args.standing_m)))
     return 0
 
 

@@ -99,14 +99,27 @@ def test_lead_table_counts_plans_past_the_rear():
     assert lines[3].rstrip().endswith("1 (50 %)") and lines[1].rstrip().endswith("-")
 
 
+def test_hazard_table_counts_the_plans_that_stand():
+    rows = [{"hazard": "light green, near, standing", "expert_m": 0.0, "plan_m": 0.4},
+            {"hazard": "light green, near, standing", "expert_m": 2.0, "plan_m": 6.0},
+            {"hazard": "light green, near, standing", "expert_m": 1.0, "plan_m": 0.9},
+            {"hazard": "none, moving", "expert_m": 30.0, "plan_m": 28.0}]
+    lines = po.hazard_table(rows, 1.0)
+    assert lines[0].rstrip().endswith("plan under 1 m")
+    assert lines[1].startswith("light green, near, standing") and lines[1].split()[4] == "3"
+    assert lines[1].rstrip().endswith("2 (67 %)") and "+1.00 ± 0.58" in lines[1]
+    assert lines[2].startswith("none, moving") and lines[2].rstrip().endswith("0 (0 %)")
+
+
 def test_report_ends_with_the_displacement_errors():
     rows = [{"lead": "none", "expert_m": 40.0, "plan_m": 38.0, "past": None, "ade": 1.0,
              "fde": 2.0, "group": "straight", "turn": 0.0, "plan_turn": 0.0, "off1": 0.0,
-             "offT": 0.0},
+             "offT": 0.0, "hazard": "none, moving"},
             {"lead": "none", "expert_m": 0.0, "plan_m": 1.0, "past": None, "ade": 3.0,
-             "fde": 4.0}]
+             "fde": 4.0, "hazard": "light red, near, standing"}]
     lines = po.report(rows, "head")
     assert lines[0] == "head" and lines[2].startswith("group")
+    assert lines[-5:-1] == ["hazard ahead:", *po.hazard_table(rows, 1.0)]
     assert lines[-1] == ("plan against the expert over 2 frames: ADE +2.00 ± 1.00 m, "
                          "FDE +3.00 ± 1.00 m")
 
@@ -132,4 +145,5 @@ def test_twin_table_measures_the_share_taken_back():
     assert lines[1].split()[:2] == ["left", "2"] and "+0.50 ± 0.50" in lines[1]
     assert lines[2].split()[:2] == ["right", "1"] and lines[2].rstrip().endswith("+0.50 ± 0.00")
     assert po.report([{**r, "lead": "none", "expert_m": 20.0, "plan_m": 20.0, "past": None,
-                       "ade": 1.0, "fde": 1.0} for r in rows[:1]], "h")[-4] == "twins:"
+                       "ade": 1.0, "fde": 1.0, "hazard": "none, moving"} for r in rows[:1]],
+                     "h")[-4] == "twins:"
