@@ -259,14 +259,12 @@ def measure(model, ds, frames, args, towns: dict[str, str],
     row -> shift) also ``shift`` and ``back``."""
     from agents.interactionnet.dataset import collate
     from agents.interactionnet.light_train import hazard_group
-    from harness.collect.storage import ShardCache
+    from harness.collect.storage import read_hazards
 
-    rows, shards = [], ShardCache(ds.root)
+    rows = []
+    hazards = read_hazards(ds.root, ds.index.iloc[list(frames)])
     with torch.no_grad():
-        for i in frames:
-            at = ds.index.iloc[i]
-            h = shards.members(str(at["shard"]), int(at["index"]), only=(
-                "hazard_kind", "hazard_state", "hazard_distance"))
+        for i, h in zip(frames, hazards, strict=True):
             batch, targets = collate([ds[i]], ds.projections)
             out, _ = model(batch, run_bev_seg=False)
             plan = out.jpp.ego_plan[0].numpy().astype(float)  # (T, 2)
@@ -281,8 +279,7 @@ def measure(model, ds, frames, args, towns: dict[str, str],
             row = {"route": route, "town": towns.get(route, "?"), "ade": float(err.mean()),
                    "fde": float(err[-1]),
                    "lead": lead_group(lead, args.bin_m), "expert_m": path_length(expert),
-                   "hazard": hazard_group(int(h["hazard_kind"]), int(h["hazard_state"]),
-                                          float(h["hazard_distance"]), float(at["speed"])),
+                   "hazard": hazard_group(*h, float(ds.index.iloc[i]["speed"])),
                    "plan_m": path_length(plan),
                    "past": None if lead is None else bool(plan[-1, 0] > lead[1])}
             if row["expert_m"] >= args.min_path_m:
@@ -295,7 +292,6 @@ def measure(model, ds, frames, args, towns: dict[str, str],
                 if shift is not None and abs(shift) > 1e-6:
                     row.update(shift=shift, back=1.0 + row["offT"] / shift)
             rows.append(row)
-    shards.close()
     return rows
 
 

@@ -40,7 +40,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from harness.collect.storage import ShardCache, read_index, read_manifest
+from harness.collect.storage import ShardCache, read_hazards, read_index, read_manifest
 from harness.sensors.semantic import ERFNET_LUT
 from harness.sensors.specs import TELEPHOTO_ID
 
@@ -268,17 +268,7 @@ def light_stop_frames(root: Path, index) -> np.ndarray:
     """(len(index),) bool: the frames of ``index`` (rows of the collection's index) whose
     recorded hazard has a light label other than 0: a red or yellow light with its stop
     line 0 to 30 m ahead, where the expert slows or stands for it."""
-    shards = ShardCache(root)
-    try:
-        out = np.zeros(len(index), bool)
-        for k, (sh, i) in enumerate(zip(index["shard"], index["index"])):
-            m = shards.members(str(sh), int(i),
-                               only=("hazard_kind", "hazard_state", "hazard_distance"))
-            out[k] = light_label(int(m["hazard_kind"]), int(m["hazard_state"]),
-                                 float(m["hazard_distance"])) != 0.0
-    finally:
-        shards.close()
-    return out
+    return np.array([light_label(*h) != 0.0 for h in read_hazards(root, index)], bool)
 
 
 def _pad_future(xy: np.ndarray, valid: np.ndarray) -> np.ndarray:

@@ -28,6 +28,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from harness.collect.storage import HAZARD_FIELDS
 from harness.sensors.specs import TELEPHOTO_ID
 from harness.world.layout import LightState
 
@@ -35,7 +36,7 @@ from .light import STOP_LINE_M, LightClassifier, LightConfig, light_input, light
 
 STAND_MPS = 0.5
 """The expert stands below this speed, m/s."""
-_SCALARS = ("speed", "hazard_kind", "hazard_state", "hazard_distance")
+_SCALARS = ("speed", *HAZARD_FIELDS)
 
 
 def hazard_group(kind: int, state: int, distance: float, speed: float) -> str:

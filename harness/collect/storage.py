@@ -356,3 +356,22 @@ class ShardCache:
         for npz in self.open.values():
             npz.close()
         self.open = {}
+
+
+HAZARD_FIELDS = ("hazard_kind", "hazard_state", "hazard_distance")
+"""The members that record the governing light or stop sign ahead (see :class:`FrameSample`)."""
+
+
+def read_hazards(root: Path, index: pd.DataFrame) -> list[tuple[int, int, float]]:
+    """``(hazard_kind, hazard_state, hazard_distance)`` of each row of ``index`` (rows of
+    the collection's index at ``root``), read without the frames' images."""
+    shards = ShardCache(Path(root))
+    try:
+        out = []
+        for sh, i in zip(index["shard"], index["index"], strict=True):
+            m = shards.members(str(sh), int(i), only=HAZARD_FIELDS)
+            out.append((int(m["hazard_kind"]), int(m["hazard_state"]),
+                        float(m["hazard_distance"])))
+    finally:
+        shards.close()
+    return out

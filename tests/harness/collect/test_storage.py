@@ -12,6 +12,7 @@ from harness.collect.storage import (
     StorageError,
     crop_lidar,
     pack_bev,
+    read_hazards,
     read_index,
     rebuild_index,
     unpack_bev,
@@ -88,3 +89,15 @@ def test_corrupt_shard_is_a_storage_error(tmp_path):
 def test_missing_index_is_a_storage_error(tmp_path):
     with pytest.raises(StorageError, match="no\\s+complete route"):
         read_index(tmp_path)
+
+
+def test_read_hazards_gives_each_index_rows_recorded_hazard(tmp_path):
+    from harness.collect.synthetic import write_random_collection
+
+    table = {(0, 0): (1, 2, 4.5), (0, 1): (2, -1, 11.0), (0, 2): (0, -1, float("inf")),
+             (1, 0): (1, 0, 29.0), (1, 1): (1, 1, -3.0)}
+    write_random_collection(tmp_path, (3, 2), hazard=lambda r, i: table[(r, i)])
+    index = read_index(tmp_path)
+    rows = index.iloc[[4, 0, 2]]  # any rows, in any order
+    want = [table[(int(r), int(i))] for r, i in zip(rows["route"], rows["index"])]
+    assert read_hazards(tmp_path, rows) == want and len(want) == 3
