@@ -28,7 +28,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from harness.collect.storage import HAZARD_FIELDS
+from harness.collect.storage import HAZARD_FIELDS, ShardCache, read_index, read_manifest
 from harness.sensors.specs import TELEPHOTO_ID
 from harness.world.layout import LightState
 
@@ -71,8 +71,6 @@ def read_frames(roots: list[str], every: int = 1) -> LightFrames:
     Raises:
         ValueError: a collection has no telephoto camera (collect with ``--telephoto``).
     """
-    from harness.collect.storage import ShardCache, read_index, read_manifest
-
     jpeg, label, group = [], [], []
     for root in roots:
         rgb = [s["id"] for s in read_manifest(Path(root))["sensors"]
