@@ -54,8 +54,9 @@ INDEX_COLUMNS = (
 )
 """Columns of ``index.csv``."""
 
-_SCALARS = ("t", "sim_frame", "speed", "command", "stop", "hazard_kind", "hazard_state",
-            "hazard_distance")
+HAZARD_FIELDS = ("hazard_kind", "hazard_state", "hazard_distance")
+"""The members that record the governing light or stop sign ahead (see :class:`FrameSample`)."""
+_SCALARS = ("t", "sim_frame", "speed", "command", "stop", *HAZARD_FIELDS)
 _ARRAYS = ("gnss", "imu", "target_point", "box", "box_cls", "box_id", "ego_future",
            "ego_future_valid", "agent_id", "agent_pose", "agent_future", "agent_future_valid",
            "ego_pose")
@@ -356,10 +357,6 @@ class ShardCache:
         for npz in self.open.values():
             npz.close()
         self.open = {}
-
-
-HAZARD_FIELDS = ("hazard_kind", "hazard_state", "hazard_distance")
-"""The members that record the governing light or stop sign ahead (see :class:`FrameSample`)."""
 
 
 def read_hazards(root: Path, index: pd.DataFrame) -> list[tuple[int, int, float]]:
