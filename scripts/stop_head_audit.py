@@ -35,9 +35,9 @@ sys.path.insert(0, str(ROOT))
 from agents.interactionnet.checkpoint import load_model  # noqa: E402
 from agents.interactionnet.dataset import InteractionNetDataset  # noqa: E402
 from agents.interactionnet.light_train import hazard_group  # noqa: E402
-from harness.collect.storage import ShardCache  # noqa: E402
+from harness.collect.storage import HAZARD_FIELDS, ShardCache  # noqa: E402
 
-_SCALARS = ("speed", "stop", "hazard_kind", "hazard_state", "hazard_distance")
+_SCALARS = ("speed", "stop", *HAZARD_FIELDS)
 """The frame members the groups need (read without decoding the frame)."""
 LAV_TELEPHOTO = (480, 40.0)
 """LAV's brake-classifier camera: image width px, FOV deg (agents spec A2)."""
