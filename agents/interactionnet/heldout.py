@@ -1,4 +1,5 @@
-"""Training routes that no shipped InteractionNet checkpoint has seen: a tuning set.
+"""Training routes that no shipped InteractionNet checkpoint has seen: a tuning set and a
+confirmation set.
 
 A controller option or a new checkpoint is probed here before anything is reported on
 ``town05-short-like``, ``town05-long-like`` or ``longest6-like``: a choice made by looking at the
@@ -10,6 +11,13 @@ shipped checkpoint came from other ``training`` routes), and
 
     ib-eval --suite training --agent interactionnet --route-ids 0 8 24 32 48 56 72 80 96 104 \
         120 128 144 152 168 176 192 200 --workers 2 [--agent-config F]
+
+The tuning set has been looked at many times (every option of ``docs/interactionnet.md`` was
+probed on it), so an option that passes the two-standard-error bar there was partly chosen by
+that same look. :data:`CONFIRMATION_TRAINING_ROUTES` are two more routes of each town, the
+17th and the 21st (ids ``24 k + 16`` and ``24 k + 20``), on which nothing was probed before a
+candidate passed the bar: the candidate and the shipped default each drive them once, and the
+candidate is confirmed only if it passes the same bar there.
 """
 
 from __future__ import annotations
@@ -17,4 +25,9 @@ from __future__ import annotations
 HELDOUT_TRAINING_ROUTES: tuple[str, ...] = (
     "0", "8", "24", "32", "48", "56", "72", "80", "96",
     "104", "120", "128", "144", "152", "168", "176", "192", "200",
+)  # fmt: skip
+
+CONFIRMATION_TRAINING_ROUTES: tuple[str, ...] = (
+    "16", "20", "40", "44", "64", "68", "88", "92", "112",
+    "116", "136", "140", "160", "164", "184", "188", "208", "212",
 )  # fmt: skip

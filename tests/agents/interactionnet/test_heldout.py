@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from agents.interactionnet.heldout import HELDOUT_TRAINING_ROUTES
+from agents.interactionnet.heldout import CONFIRMATION_TRAINING_ROUTES, HELDOUT_TRAINING_ROUTES
 from routes.load import load_suite_file
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -35,3 +35,13 @@ def test_no_checkpoint_card_lists_a_heldout_route(card):
     assert manifest["suite"] == "training"
     assert seen, "the card lists no routes"
     assert not seen & set(HELDOUT_TRAINING_ROUTES)
+    assert not seen & set(CONFIRMATION_TRAINING_ROUTES)
+
+
+def test_the_confirmation_routes_are_two_more_per_town_apart_from_the_tuning_set():
+    suite = load_suite_file(ROOT / "routes/suites/training.json")
+    assert len(set(CONFIRMATION_TRAINING_ROUTES)) == len(CONFIRMATION_TRAINING_ROUTES) == 18
+    assert not set(CONFIRMATION_TRAINING_ROUTES) & set(HELDOUT_TRAINING_ROUTES)
+    for town in {r.town for r in suite.routes}:
+        ids = [r.route_id for r in suite.routes if r.town == town]
+        assert {ids[16], ids[20]} == set(CONFIRMATION_TRAINING_ROUTES) & set(ids)

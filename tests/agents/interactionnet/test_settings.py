@@ -53,3 +53,10 @@ def test_every_shipped_agent_config_loads():
         light = _resolve_config(str(shipped[[p.name for p in shipped].index(name)]))
         assert light.light_checkpoint.resolve() == light_pt
         assert light.controller == ControllerConfig(approach_decel=decel)
+    both = _resolve_config(str(shipped[[p.name for p in shipped].index(
+        "nolight-approach-light.json")]))
+    assert both.light_checkpoint.resolve() == light_pt
+    assert both.controller == ControllerConfig(approach_decel=2.0)
+    assert both.checkpoint.resolve() == light_pt.with_name("cpu-nolight.pt")
+    card = json.loads(both.checkpoint.with_suffix(".json").read_text())
+    assert card["train"]["drop_light_stops"] is True
