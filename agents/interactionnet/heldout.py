@@ -17,7 +17,8 @@ probed on it), so an option that passes the two-standard-error bar there was par
 that same look. :data:`CONFIRMATION_TRAINING_ROUTES` are two more routes of each town, the
 17th and the 21st (ids ``24 k + 16`` and ``24 k + 20``), on which nothing was probed before a
 candidate passed the bar: the candidate and the shipped default each drive them once, and the
-candidate is confirmed only if it passes the same bar there.
+candidate is confirmed only if it passes the same bar there. (The expert drove 17 of them for
+the data of ``cpu-v3``, a retrained checkpoint that was not kept; no card here lists them.)
 """
 
 from __future__ import annotations
