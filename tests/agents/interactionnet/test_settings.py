@@ -40,21 +40,20 @@ def test_every_shipped_agent_config_loads():
     assert {p.name for p in shipped} >= {"approach.json", "approach-hold.json"}
     for path in shipped:
         InteractionNetAgent.validate_setup(str(path))
-    held = _resolve_config(str(shipped[[p.name for p in shipped].index("approach-hold.json")]))
+    by_name = {p.name: str(p) for p in shipped}
+    held = _resolve_config(by_name["approach-hold.json"])
     assert held.navigator == (("hold_turns", True),)
     assert held.controller == ControllerConfig(approach_decel=2.0)
-    points = _resolve_config(str(shipped[[p.name for p in shipped].index(
-        "approach-hold-points.json")]))
+    points = _resolve_config(by_name["approach-hold-points.json"])
     assert points.controller == ControllerConfig(approach_decel=2.0, point_check=True)
-    unstick = _resolve_config(str(shipped[[p.name for p in shipped].index("unstick.json")]))
+    unstick = _resolve_config(by_name["unstick.json"])
     assert unstick.controller == ControllerConfig(stuck_ticks=600)
     light_pt = (Path(ckpt.__file__).parent / "checkpoints" / "light.pt").resolve()
     for name, decel in (("light.json", 0.0), ("approach-light.json", 2.0)):
-        light = _resolve_config(str(shipped[[p.name for p in shipped].index(name)]))
+        light = _resolve_config(by_name[name])
         assert light.light_checkpoint.resolve() == light_pt
         assert light.controller == ControllerConfig(approach_decel=decel)
-    both = _resolve_config(str(shipped[[p.name for p in shipped].index(
-        "nolight-approach-light.json")]))
+    both = _resolve_config(by_name["nolight-approach-light.json"])
     assert both.light_checkpoint.resolve() == light_pt
     assert both.controller == ControllerConfig(approach_decel=2.0)
     assert both.checkpoint.resolve() == light_pt.with_name("cpu-nolight.pt")
