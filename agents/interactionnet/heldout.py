@@ -12,7 +12,7 @@ shipped checkpoint came from other ``training`` routes), and
     ib-eval --suite training --agent interactionnet --route-ids 0 8 24 32 48 56 72 80 96 104 \
         120 128 144 152 168 176 192 200 --workers 2 [--agent-config F]
 
-The tuning set has been looked at many times (every option of ``docs/interactionnet.md`` was
+The tuning set has been looked at many times (every option of ``docs/interactionnet-probes.md`` was
 probed on it), so an option that passes the two-standard-error bar there was partly chosen by
 that same look. :data:`CONFIRMATION_TRAINING_ROUTES` are two more routes of each town, the
 17th and the 21st (ids ``24 k + 16`` and ``24 k + 20``), on which nothing was probed before a

@@ -1,7 +1,7 @@
 """Steering perturbations for recovery data (noise injection while the expert drives).
 
 The expert's frames never show the ego off its lane, so a model trained on them never sees
-the way back (docs/interactionnet.md, "Two more joint epochs"). Codevilla et al. 2018
+the way back (docs/interactionnet-probes.md, "Two more joint epochs"). Codevilla et al. 2018
 ("End-to-end Driving via Conditional Imitation Learning", sec. V-B) inject short,
 triangular steering noise into the expert's control while collecting, and record only what
 the expert did. Here the labels are the ego's recorded futures, so a frame is kept only if
@@ -57,7 +57,7 @@ class PerturbConfig:
 RECOVERY = PerturbConfig()
 """The ``ib-collect --recovery`` preset. On 5 ``training`` routes it put only 2.5 % of the
 kept frames more than 0.5 m off the route, and collisions ended 2 of the 5 recordings
-(docs/interactionnet.md, "Recovery data"): ``--augment`` gives more such frames."""
+(docs/interactionnet-probes.md, "Recovery data"): ``--augment`` gives more such frames."""
 
 
 class Perturber:
