@@ -20,6 +20,12 @@ has less than the base.
 ``--largest K`` adds, under each agent's row, the median difference and the K pairs with the
 largest gains of that agent over the base, with the mean over the other pairs: whether a mean
 is carried by a few records.
+
+``--spread`` adds the standard deviation of the paired differences, and for the base and the
+agent that of the differences between their own repetitions of a route (repetition k minus
+repetition 0, over the routes driven more than once): the traffic seed's noise. When the
+first is much larger, the agents' difference changes from route to route, and more routes,
+not more repetitions, shrink the standard error.
 """
 
 from __future__ import annotations
@@ -88,6 +94,28 @@ def largest(base: dict[tuple[str, int], float], other: dict[tuple[str, int], flo
     return median, top, sum(rest) / len(rest) if rest else math.nan
 
 
+def sample_std(d: list[float]) -> float:
+    """Sample standard deviation (n - 1), NaN for fewer than 2 values."""
+    n = len(d)
+    if n < 2:
+        return math.nan
+    mean = sum(d) / n
+    return math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1))
+
+
+def spread(base: dict[tuple[str, int], float], other: dict[tuple[str, int], float]) -> float:
+    """Standard deviation of ``other - base`` over the shared keys."""
+    return sample_std([other[k] - base[k] for k in sorted(set(base) & set(other))])
+
+
+def repetition_spread(values: dict[tuple[str, int], float]) -> tuple[int, float]:
+    """(differences, their standard deviation): repetition k minus repetition 0 of the same
+    route, for every k > 0 of every route that has a repetition 0."""
+    d = [v - values[(rid, 0)] for (rid, k), v in sorted(values.items())
+         if k > 0 and (rid, 0) in values]
+    return len(d), sample_std(d)
+
+
 def scores(run_dir: Path, metric: str) -> dict[tuple[str, int], float]:
     """(route id, repetition) -> the metric of each record of a run directory."""
     from metrics.io import read_run
@@ -112,6 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--metric", choices=METRICS, default="ds")
     p.add_argument("--largest", type=int, default=0, metavar="K",
                    help="also print the median and each agent's K largest gains over the base")
+    p.add_argument("--spread", action="store_true",
+                   help="also print the spread of the differences and between repetitions")
     args = p.parse_args(argv)
     runs = {d.name: d for d in sorted(args.suite_dir.iterdir())
             if (d / "results.json").is_file()} if args.suite_dir.is_dir() else {}
@@ -143,6 +173,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"    median {median:+.2f}; largest {len(top)}: {gains} (sum "
                   f"{sum(x for _, x in top):+.2f}); mean of the other {n - len(top)}: "
                   f"{rest:+.2f}")
+        if args.spread:
+            nb, sb = repetition_spread(base)
+            no, so = repetition_spread(other)
+            print(f"    std of the differences {spread(base, other):.2f}; between "
+                  f"repetitions: {args.base} {sb:.2f} ({nb}), {name} {so:.2f} ({no})")
     return 0
 
 

@@ -113,3 +113,25 @@ def test_cli_sums_layout_hits_and_offlane_metres(tmp_path, capsys):
     row = capsys.readouterr().out.splitlines()[-1].split()
     # 40 % and 10 % of the 100 m completed (RC 50 of 200 m): 40 m against 10 m
     assert row[:5] == ["b", "2", "40.00", "10.00", "-15.00"] and row[-1] == "1/1/0"
+
+
+def test_spreads_by_hand():
+    base = {("0", 0): 10.0, ("0", 1): 14.0, ("1", 0): 30.0, ("1", 1): 28.0, ("2", 1): 7.0}
+    other = {("0", 0): 14.0, ("0", 1): 14.0, ("1", 0): 28.0}  # diffs +4, 0, -2
+    assert pc.spread(base, other) == pytest.approx(math.sqrt(28 / 3))
+    # base: rep 1 - rep 0 is +4 (route 0) and -2 (route 1); route 2 has no repetition 0
+    n, sd = pc.repetition_spread(base)
+    assert n == 2 and sd == pytest.approx(math.sqrt(18))  # ((4 - 1)^2 + (-2 - 1)^2) / 1
+    assert pc.repetition_spread({("0", 0): 1.0})[0] == 0
+    assert math.isnan(pc.repetition_spread({("0", 0): 1.0})[1])
+
+
+def test_cli_spread_row(tmp_path, capsys):
+    _run(tmp_path / "a", "a", {("0", 0): 50.0, ("0", 1): 40.0, ("1", 0): 10.0, ("1", 1): 30.0})
+    _run(tmp_path / "b", "b", {("0", 0): 100.0, ("0", 1): 30.0, ("1", 0): 10.0})
+    assert pc.main([str(tmp_path), "--base", "a", "--metric", "rc", "--spread"]) == 0
+    last = capsys.readouterr().out.splitlines()[-1]
+    # diffs +50, -10, 0, mean 40/3: std sqrt((36.67^2 + 23.33^2 + 13.33^2) / 2) = 32.15
+    # a's repetitions: -10 and +20, std 21.21; b's: -70 alone, std NaN
+    assert "std of the differences 32.15" in last
+    assert "a 21.21 (2)" in last and "b nan (1)" in last
