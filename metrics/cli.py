@@ -33,7 +33,8 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``ib-report``."""
-    p = _Parser(prog=PROG, description=__doc__.split("\n\n")[0])
+    p = _Parser(prog=PROG,
+                description="Merge run directories into a leaderboard, or re-score a checkpoint.")
     p.add_argument("run_dirs", nargs="*", metavar="RUN_DIR", help="run directories to merge")
     p.add_argument(
         "--out",

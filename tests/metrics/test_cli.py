@@ -126,3 +126,14 @@ def test_rewrite_checks_every_dir_first(run_dir, tmp_path):
     assert (run_dir / "summary.csv").read_text() == "stale\n" != before  # untouched
     proc = _cli("--rewrite", "--rescore", run_dir / "results.json")
     assert proc.returncode == 2 and "--rewrite takes RUN_DIR" in proc.stderr
+
+
+def test_help_is_plain_text(capsys):
+    """--help shows a sentence, not the module docstring's reST markup."""
+    from metrics.cli import main
+
+    with pytest.raises(SystemExit) as e:
+        main(["--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert "Merge run directories into a leaderboard" in out and "``" not in out
