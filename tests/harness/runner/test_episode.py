@@ -52,6 +52,24 @@ def test_same_seed_same_record(straight_route, tmp_path):
     assert strip(a) == strip(b)
 
 
+def _strip_wall(r):
+    extras = {k: v for k, v in r.extras.items() if not k.startswith("wall_")}
+    return dataclasses.replace(r, duration_system_s=0.0, extras=extras)
+
+
+def test_same_seed_same_record_for_the_shipped_sensor_agent(straight_route):
+    """The shipped InteractionNet (torch, cameras, LiDAR) drives the same record twice in one
+    process: the second run, after the first has warmed every cache, changes nothing, down to
+    the published predictions' ADE samples."""
+    cfg = EpisodeConfig(agent="interactionnet", profile="lb1", max_game_s=7.0)
+    a = run_episode(EpisodeTask(0, 0, straight_route), cfg)
+    b = run_episode(EpisodeTask(0, 0, straight_route), cfg)
+    assert a.duration_game_s == pytest.approx(7.0, abs=0.1)
+    assert a.extras["summary"]["n_predictions"] > 0  # predictions scored against 5 s of truth
+    assert a.extras["summary"]["mean_speed_mps"] > 0.1  # it moved
+    assert _strip_wall(a) == _strip_wall(b)
+
+
 @pytest.mark.parametrize("agent, status, message", [
     ("RaiseInSetup", RouteStatus.AGENT_SETUP_FAILED, "RuntimeError: cannot load weights"),
     ("BadSensors", RouteStatus.AGENT_SETUP_FAILED, "unknown type 'sensor.camera.xray'"),
