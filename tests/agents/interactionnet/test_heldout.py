@@ -7,7 +7,13 @@ from pathlib import Path
 
 import pytest
 
-from agents.interactionnet.heldout import CONFIRMATION_TRAINING_ROUTES, HELDOUT_TRAINING_ROUTES
+from agents.interactionnet.heldout import (
+    CONFIRMATION_TRAINING_ROUTES,
+    HELDOUT_TRAINING_ROUTES,
+    card_routes,
+    main,
+    unseen_training_routes,
+)
 from routes.load import load_suite_file
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -45,3 +51,26 @@ def test_the_confirmation_routes_are_two_more_per_town_apart_from_the_tuning_set
     for town in {r.town for r in suite.routes}:
         ids = [r.route_id for r in suite.routes if r.town == town]
         assert {ids[16], ids[20]} == set(CONFIRMATION_TRAINING_ROUTES) & set(ids)
+
+
+def test_unseen_routes_leave_out_the_cards_and_both_sets(tmp_path):
+    card = tmp_path / "a.json"
+    card.write_text(json.dumps({"manifest": {"train_routes": ["1", "2"], "val_routes": ["3"]}}))
+    assert card_routes([card]) == {"1", "2", "3"}
+    ids = ["0", "1", "2", "3", "4", "16", "5"]  # 0 tuning, 16 confirmation
+    assert unseen_training_routes(ids, [card]) == ("4", "5")
+    assert unseen_training_routes(ids, []) == ("1", "2", "3", "4", "5")
+
+
+def test_the_unseen_pool_of_this_commit(capsys):
+    assert main() == 0
+    head, ids = capsys.readouterr().out.splitlines()
+    pool = ids.split()
+    suite = load_suite_file(ROOT / "routes/suites/training.json")
+    towns = {r.route_id: r.town for r in suite.routes}
+    assert head.startswith(f"{len(pool)} training routes")
+    assert not set(pool) & (card_routes(CARDS) | set(HELDOUT_TRAINING_ROUTES)
+                            | set(CONFIRMATION_TRAINING_ROUTES))
+    assert len(pool) + len(card_routes(CARDS)) + 36 == len(suite.routes)  # nothing else is left out
+    assert {t: sum(towns[i] == t for i in pool) for t in set(towns.values())} == \
+        {t: 15 for t in set(towns.values())}  # the cards' 5 routes a town leave 15 of 24 - 4
