@@ -42,19 +42,16 @@ def test_straight_agent_completes_the_straight_route(straight_route, tmp_path):
     assert not (tmp_path / "0_rep0.log").exists(), "no log for a clean record"
 
 
-def test_same_seed_same_record(straight_route, tmp_path):
-    def strip(r):
-        extras = {k: v for k, v in r.extras.items() if not k.startswith("wall_")}
-        return dataclasses.replace(r, duration_system_s=0.0, extras=extras)
-
-    a = _run(straight_route, "Straight", tmp_path / "a")
-    b = _run(straight_route, "Straight", tmp_path / "b")
-    assert strip(a) == strip(b)
-
-
 def _strip_wall(r):
+    """The record without its wall times (the only fields a determinism check may differ in)."""
     extras = {k: v for k, v in r.extras.items() if not k.startswith("wall_")}
     return dataclasses.replace(r, duration_system_s=0.0, extras=extras)
+
+
+def test_same_seed_same_record(straight_route, tmp_path):
+    a = _run(straight_route, "Straight", tmp_path / "a")
+    b = _run(straight_route, "Straight", tmp_path / "b")
+    assert _strip_wall(a) == _strip_wall(b)
 
 
 def test_same_seed_same_record_for_the_shipped_sensor_agent(straight_route):
