@@ -59,7 +59,7 @@ def paired(base: dict[tuple[str, int], float], other: dict[tuple[str, int], floa
     if n == 0:
         return 0, math.nan, math.nan, 0, 0, 0
     mean = sum(d) / n
-    se = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1) / n) if n > 1 else math.nan
+    se = sample_std(d) / math.sqrt(n)  # NaN for a single pair
     higher = sum(x > 1e-9 for x in d)
     lower = sum(x < -1e-9 for x in d)
     wins, losses = (higher, lower) if more_is_better else (lower, higher)
