@@ -23,7 +23,6 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
-import re  # noqa: E402
 import statistics  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
@@ -33,6 +32,7 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from docs_section import write_section  # noqa: E402
 from sensors import dense_world  # noqa: E402
 
 from agents.interactionnet.config import CPU  # noqa: E402
@@ -64,18 +64,6 @@ def on_grid(points: np.ndarray) -> int:
     (x0, x1), (y0, y1) = CPU.x_range, CPU.y_range
     x, y = points[:, 0], points[:, 1]
     return int(((x >= x0) & (x < x1) & (y >= y0) & (y < y1)).sum())
-
-
-def write_section(path: Path, body: str) -> None:
-    """Put ``body`` between the markers of ``path`` (appending a section when missing)."""
-    text = path.read_text()
-    block = BEGIN + "\n" + body + "\n" + END
-    if BEGIN in text and END in text:
-        text = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, text,
-                      flags=re.S)
-    else:
-        text = text.rstrip("\n") + "\n\n## Sensor resolution\n" + block + "\n"
-    path.write_text(text)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -146,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
     body = "\n".join(lines)
     print(body)
     if not args.no_write:
-        write_section(args.out, body)
+        write_section(args.out, BEGIN, END, "Sensor resolution", body)
     return 0
 
 

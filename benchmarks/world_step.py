@@ -32,6 +32,9 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from docs_section import write_section as _write_section  # noqa: E402
+
 from harness.world.config import DEFAULT  # noqa: E402
 from harness.world.control import VehicleControl  # noqa: E402
 from harness.world.towns import get_town  # noqa: E402
@@ -153,16 +156,7 @@ def _markdown(command: str, steps: list, crashes: list) -> str:
 
 def write_section(path: Path, body: str) -> None:
     """Replace the text between the markers in ``path`` (appending them if missing)."""
-    text = path.read_text(encoding="utf-8") if path.exists() else ""
-    block = f"{BEGIN}\n{body}\n{END}"
-    if BEGIN in text and END in text:
-        head, rest = text.split(BEGIN, 1)
-        text = head + block + rest.split(END, 1)[1]
-    else:
-        text = text.rstrip("\n") + ("\n\n" if text else "") + "## World step\n" + block + "\n"
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
+    _write_section(path, BEGIN, END, "World step", body)
 
 
 def main(argv: list[str] | None = None) -> int:

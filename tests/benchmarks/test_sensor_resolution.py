@@ -57,11 +57,3 @@ def test_bad_camera_size_is_one_clear_error():
     with pytest.raises(argparse.ArgumentTypeError, match="below 8 x 8"):
         bench._size("4x4")
     assert bench._size("320x160") == (320, 160)
-
-
-def test_section_is_appended_when_missing(tmp_path):
-    out = tmp_path / "p.md"
-    out.write_text("# Performance\n")
-    bench.write_section(out, "body")
-    assert out.read_text() == (f"# Performance\n\n## Sensor resolution\n{bench.BEGIN}\nbody\n"
-                               f"{bench.END}\n")

@@ -1,0 +1,21 @@
+"""One helper of the benchmarks: rewrite a docs file's section between its markers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def write_section(path: Path, begin: str, end: str, heading: str, body: str) -> None:
+    """Put ``body`` between the ``begin`` / ``end`` markers of ``path``; where they are
+    missing, append a ``## heading`` section with them. Written through a temporary file,
+    so an interrupted run leaves the old file."""
+    text = path.read_text(encoding="utf-8") if path.exists() else ""
+    block = f"{begin}\n{body}\n{end}"
+    if begin in text and end in text:
+        head, rest = text.split(begin, 1)
+        text = head + block + rest.split(end, 1)[1]
+    else:
+        text = text.rstrip("\n") + ("\n\n" if text else "") + f"## {heading}\n" + block + "\n"
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)

@@ -1,0 +1,34 @@
+"""benchmarks/docs_section.py: a section is replaced in place, or appended once."""
+
+import importlib.util
+import pathlib
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+_spec = importlib.util.spec_from_file_location("docs_section",
+                                               ROOT / "benchmarks" / "docs_section.py")
+docs_section = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(docs_section)
+B, E = "<!-- x:begin -->", "<!-- x:end -->"
+
+
+def test_replaces_only_between_the_markers(tmp_path):
+    out = tmp_path / "p.md"
+    out.write_text(f"# P\n\nbefore\n{B}\nold\n{E}\nafter\n")
+    docs_section.write_section(out, B, E, "X", "new")
+    assert out.read_text() == f"# P\n\nbefore\n{B}\nnew\n{E}\nafter\n"
+    assert not (tmp_path / "p.md.tmp").exists()
+
+
+def test_appends_a_headed_section_when_missing(tmp_path):
+    out = tmp_path / "p.md"
+    out.write_text("# P\n")
+    docs_section.write_section(out, B, E, "X", "body")
+    assert out.read_text() == f"# P\n\n## X\n{B}\nbody\n{E}\n"
+    docs_section.write_section(out, B, E, "X", "again")
+    assert out.read_text().count(B) == 1 and "again" in out.read_text()
+
+
+def test_creates_a_missing_file(tmp_path):
+    out = tmp_path / "new.md"
+    docs_section.write_section(out, B, E, "X", "body")
+    assert out.read_text() == f"## X\n{B}\nbody\n{E}\n"
