@@ -122,6 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--suite", default="longest6-like")
     p.add_argument("--route", type=int, default=0, help="route index in the suite")
     p.add_argument("--agent", default="interactionnet")
+    p.add_argument("--agent-config", default=None, help="as ib-eval's --agent-config")
     p.add_argument("--game-s", type=float, default=60.0)
     p.add_argument("--out", type=Path, default=DOC, help="docs file to write the section to")
     p.add_argument("--no-write", action="store_true")
@@ -134,7 +135,8 @@ def main(argv: list[str] | None = None) -> int:
     calls: Counter = Counter()
     with timers(total, calls):
         res = run_episode(EpisodeTask(0, 0, route),
-                          EpisodeConfig(agent=args.agent, max_game_s=args.game_s))
+                          EpisodeConfig(agent=args.agent, agent_config=args.agent_config,
+                                        max_game_s=args.game_s))
     game = res.duration_game_s
     if game <= 0 or not calls["tick"]:
         print(f"the record drove no tick ({res.status.value}); nothing to split", file=sys.stderr)

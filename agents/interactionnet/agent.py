@@ -9,7 +9,8 @@ with), nothing privileged. Each tick:
    ``set_global_plan`` into the ego-frame target point and the behaviour command;
 2. on each new camera frame (the cameras declare ``sensor_tick = model_every / 20 Hz``,
    default 2: 10 Hz, the LiDAR's rate, so the cameras render only when the model reads
-   them; the first tick always), the model runs on the images (resized to
+   them, and so does the LiDAR when the model reads one sweep; the first tick always), the
+   model runs on the images (resized to
    ``image_hw``), the LiDAR in the ego frame, the camera projections, command, target
    and speed (without the BEV map head, which only trains); its plan and predictions are
    kept in the world frame;
@@ -150,8 +151,13 @@ class InteractionNetAgent(AutonomousAgent):
         specs = default_interactionnet_sensors()
         if settings.light_checkpoint is not None:
             specs.append(telephoto_camera())
-        for s in specs:  # the cameras render only as often as the model reads them
-            if s["type"] == "sensor.camera.rgb":
+        # Sensors render only as often as the model reads them: the cameras always, the
+        # LiDAR when the model reads only the current sweep (the rig keeps its 10 Hz floor,
+        # so at the default 10 Hz model this changes nothing).
+        single_sweep = getattr(getattr(self, "config", None), "lidar_sweeps", 0) == 1
+        for s in specs:
+            if s["type"] == "sensor.camera.rgb" or (
+                    single_sweep and s["type"] == "sensor.lidar.ray_cast"):
                 s["sensor_tick"] = every / SIM_HZ
         return specs
 
