@@ -1,19 +1,20 @@
 """Where a closed-loop tick's wall time goes, per game second, without a profiler.
 
 Drives ``--game-s`` simulated seconds of one route in-process, as ``ib-eval`` drives a record
-(``harness.runner.episode.run_episode``), with timers around the parts of the loop: the sensors
-(``_sense``: camera rasterising, camera shading, LiDAR sweeps, the rest), the agent (``_act``;
-for the InteractionNet agents also the model's input, its forward pass and the controller) and
-the tick (``_tick``: ``World.step``, then the criteria and the records). The timers are
-plain ``perf_counter`` pairs, put on the classes for the run and taken off after it, so unlike
-``benchmarks/profile_route.py`` (cProfile) the split is what the code costs. Prints ms of wall
-time per game second for each part against the 60-minute goal's budget (docs/performance.md:
-87 ms per game second per worker) and writes the table between its markers
-(``--no-write`` to skip). One core (OMP/MKL threads 1), as each ``ib-eval`` worker runs.
-A route still running at ``--game-s`` ends as ``Failed - Simulation crashed``: that is the
-safety stop at the cut, not a fault.
+(``harness.runner.episode.run_episode``), once for each of ``--agent-configs``, with timers
+around the parts of the loop: the sensors (``_sense``: camera rasterising, camera shading, LiDAR
+sweeps, the rest), the agent (``_act``; for the InteractionNet agents also the model's input,
+its forward pass and the controller) and the tick (``_tick``: ``World.step``, then the criteria
+and the records). The timers are plain ``perf_counter`` pairs, put on the classes for the run
+and taken off after it, so unlike ``benchmarks/profile_route.py`` (cProfile) the split is what
+the code costs. Prints ms of wall time per game second for each part, one column per config,
+against the 60-minute goal's budget (docs/performance.md: 87 ms per game second per worker),
+and writes the table between its markers (``--no-write`` to skip). One core (OMP/MKL threads
+1), as each ``ib-eval`` worker runs. A route still running at ``--game-s`` ends as ``Failed -
+Simulation crashed``: that is the safety stop at the cut, not a fault.
 
-    .venv/bin/python benchmarks/tick_split.py --suite longest6-like --route 0 --game-s 60
+    .venv/bin/python benchmarks/tick_split.py --suite longest6-like --route 0 --game-s 60 \
+        --agent-configs default agents/interactionnet/configs/model-5hz.json
 """
 
 from __future__ import annotations
@@ -116,13 +117,50 @@ def split_rows(total: dict[str, float], calls: Counter, game_s: float, loop_s: f
     return rows
 
 
+def drive(route, agent: str, agent_config: str | None, game_s: float
+          ) -> tuple[list[tuple[str, float, int]], float, object]:
+    """One record with the timers on: (its split rows, its set-up s, its RouteResult)."""
+    total: dict[str, float] = defaultdict(float)
+    calls: Counter = Counter()
+    with timers(total, calls):
+        res = run_episode(EpisodeTask(0, 0, route), EpisodeConfig(
+            agent=agent, agent_config=agent_config, max_game_s=game_s))
+    if res.duration_game_s <= 0 or not calls["tick"]:
+        raise SystemExit(f"tick_split: the record drove no tick ({res.status.value}); "
+                         "nothing to split")
+    setup = total["world set-up"] + total["agent set-up"]
+    return split_rows(total, calls, res.duration_game_s, total["run"] - setup), setup, res
+
+
+def table(names: list[str], splits: list[list[tuple[str, float, int]]]) -> list[str]:
+    """Markdown rows: a part per row, a column (ms per game s, calls) per agent config."""
+    head = "| part | " + " | ".join(f"`{n}`: ms per game s (calls)" for n in names) + " |"
+    out = [head, "|---|" + "---:|" * len(names)]
+    labels = list(dict.fromkeys(label for rows in splits for label, _, _ in rows))
+    by_label = [{label: (ms, n) for label, ms, n in rows} for rows in splits]
+    for label in labels:
+        name = label.strip() if not label.startswith(" ") else "&nbsp;&nbsp;" + label.strip()
+        cells = []
+        for rows in by_label:
+            ms, n = rows.get(label, (None, 0))
+            cells.append("" if ms is None else f"{ms:.1f}" + (f" ({n})" if n else ""))
+        out.append(f"| {name} | " + " | ".join(cells) + " |")
+    loops = [sum(ms for label, ms, _ in rows if not label.startswith(" ")) for rows in splits]
+    out.append("| **loop, all** | " + " | ".join(f"**{v:.1f}**" for v in loops) + " |")
+    out.append(f"| loop / the {BUDGET_MS:.0f} ms budget | "
+               + " | ".join(f"{v / BUDGET_MS:.2f}" for v in loops) + " |")
+    out.append("| real time, one core | " + " | ".join(f"{1e3 / v:.2f}x" for v in loops) + " |")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Drive the route with the timers on, print and record the split."""
+    """Drive the route once per agent config with the timers on, print and record the split."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--suite", default="longest6-like")
     p.add_argument("--route", type=int, default=0, help="route index in the suite")
     p.add_argument("--agent", default="interactionnet")
-    p.add_argument("--agent-config", default=None, help="as ib-eval's --agent-config")
+    p.add_argument("--agent-configs", nargs="+", default=["default"],
+                   help="as ib-eval's --agent-config, one record each; 'default' for none")
     p.add_argument("--game-s", type=float, default=60.0)
     p.add_argument("--out", type=Path, default=DOC, help="docs file to write the section to")
     p.add_argument("--no-write", action="store_true")
@@ -131,34 +169,22 @@ def main(argv: list[str] | None = None) -> int:
     if not 0 <= args.route < len(routes) or args.game_s <= 0:
         p.error(f"--route must be in 0..{len(routes) - 1} and --game-s > 0")
     route = routes[args.route]
-    total: dict[str, float] = defaultdict(float)
-    calls: Counter = Counter()
-    with timers(total, calls):
-        res = run_episode(EpisodeTask(0, 0, route),
-                          EpisodeConfig(agent=args.agent, agent_config=args.agent_config,
-                                        max_game_s=args.game_s))
-    game = res.duration_game_s
-    if game <= 0 or not calls["tick"]:
-        print(f"the record drove no tick ({res.status.value}); nothing to split", file=sys.stderr)
-        return 2
-    setup = total["world set-up"] + total["agent set-up"]
-    rows = split_rows(total, calls, game, total["run"] - setup)
-    loop = sum(ms for label, ms, _ in rows if not label.startswith(" "))
+    names, splits, notes = [], [], []
+    for conf in args.agent_configs:
+        rows, setup, res = drive(route, args.agent, None if conf == "default" else conf,
+                                 args.game_s)
+        names.append(Path(conf).stem if conf != "default" else "default")
+        splits.append(rows)
+        notes.append(f"`{names[-1]}` {res.duration_game_s:.1f} game s, {res.status.value}, "
+                     f"set-up {setup:.1f} s (not counted)")
     given = sys.argv[1:] if argv is None else argv
     cmd = "`" + " ".join([".venv/bin/python benchmarks/tick_split.py", *given]) + "`"
     lines = [
         f"Command: {cmd} ({args.suite} route {route.route_id}, {route.town}, agent "
-        f"`{args.agent}`: {game:.1f} game s driven, {res.status.value}; one core; set-up "
-        f"{setup:.1f} s, not counted; machine load average "
-        f"{os.getloadavg()[0]:.1f} on 2 cores).",
+        f"`{args.agent}`, one record per config, one after the other, on one core: "
+        f"{'; '.join(notes)}; machine load average {os.getloadavg()[0]:.1f} on 2 cores).",
         "",
-        "| part | wall ms per game s | of the 87 ms budget | calls |",
-        "|---|---:|---:|---:|",
-        *[f"| {label.strip() if not label.startswith(' ') else '&nbsp;&nbsp;' + label.strip()}"
-          f" | {ms:.1f} | {ms / BUDGET_MS:.2f} | {n or ''} |" for label, ms, n in rows],
-        f"| **loop, all** | **{loop:.1f}** | **{loop / BUDGET_MS:.2f}** | |",
-        "",
-        f"The loop ran at {1e3 / loop:.2f}x real time on one core.",
+        *table(names, splits),
     ]
     body = "\n".join(lines)
     print(body)

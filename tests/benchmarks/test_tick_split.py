@@ -40,14 +40,31 @@ def test_smoke_run_writes_only_its_section(tmp_path):
     out.write_text(f"# Performance\n\n## Sensors\n<!-- sensors:begin -->\nkeep me\n"
                    f"<!-- sensors:end -->\n\n## Closed-loop tick split\n{bench.BEGIN}\nold\n"
                    f"{bench.END}\n")
-    assert bench.main(["--suite", "smoke", "--route", "0", "--game-s", "1", "--out",
-                       str(out)]) == 0
+    five = tmp_path / "five.json"
+    five.write_text('{"model_every": 4}')
+    assert bench.main(["--suite", "smoke", "--route", "0", "--game-s", "1", "--agent-configs",
+                       "default", str(five), "--out", str(out)]) == 0
     text = out.read_text()
     section = text.split(bench.BEGIN)[1].split(bench.END)[0]
     assert "old" not in section and "tick_split.py --suite smoke --route 0" in section
-    for row in ("| sensors |", "cameras: rasterise", "| agent run_step |", "model forward",
-                "controller", "World.step", "**loop, all**"):
-        assert row in section
-    # 1 game s at 20 Hz: 20 ticks, the model at 10 Hz
-    assert "| tick |" in section and " | 20 |" in section and " | 10 |" in section
+    assert "`default`: ms per game s (calls) | `five`: ms per game s (calls) |" in section
+    rows = {line.split(" | ")[0].strip("| ").replace("&nbsp;", ""): line.split(" | ")[1:]
+            for line in section.splitlines() if line.startswith("| ")}
+    for row in ("sensors", "cameras: rasterise", "agent run_step", "model forward",
+                "controller", "World.step", "**loop, all**", "real time, one core"):
+        assert row in rows, row
+    # 1 game s at 20 Hz: 20 ticks each; the model at 10 Hz, then at 5 Hz
+    assert rows["tick"][0].endswith("(20)") and rows["tick"][1].rstrip(" |").endswith("(20)")
+    assert rows["model forward"][0].endswith("(10)")
+    assert rows["model forward"][1].rstrip(" |").endswith("(5)")
     assert "<!-- sensors:begin -->\nkeep me\n<!-- sensors:end -->" in text
+
+
+def test_table_aligns_the_parts_of_configs_by_name():
+    a = [("sensors", 100.0, 4), ("  LiDAR sweep", 20.0, 2), ("tick", 50.0, 4)]
+    b = [("sensors", 60.0, 4), ("tick", 40.0, 4)]
+    out = bench.table(["a", "b"], [a, b])
+    assert out[2] == "| sensors | 100.0 (4) | 60.0 (4) |"
+    assert out[3] == "| &nbsp;&nbsp;LiDAR sweep | 20.0 (2) |  |"
+    assert out[-3] == "| **loop, all** | **150.0** | **100.0** |"
+    assert out[-1] == "| real time, one core | 6.67x | 10.00x |"
