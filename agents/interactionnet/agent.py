@@ -159,6 +159,12 @@ class InteractionNetAgent(AutonomousAgent):
             if s["type"] == "sensor.camera.rgb" or (
                     single_sweep and s["type"] == "sensor.lidar.ray_cast"):
                 s["sensor_tick"] = every / SIM_HZ
+            if s["type"] == "sensor.camera.rgb" and s["id"] != TELEPHOTO_ID and (
+                    settings.camera_size is not None):
+                s["width"], s["height"] = settings.camera_size
+            if s["type"] == "sensor.lidar.ray_cast" and (
+                    settings.lidar_points_per_second is not None):
+                s["points_per_second"] = settings.lidar_points_per_second
         return specs
 
     def set_global_plan(self, global_plan_gps, global_plan_world_coord) -> None:

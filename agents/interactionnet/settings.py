@@ -44,6 +44,12 @@ class AgentSettings:
             the agent also declares the telephoto camera and the classifier's probability
             replaces the stop head's as the controller's ``stop_probability``. None: the
             stop head's (the shipped default).
+        camera_size: (width, height) px the 3 RGB cameras are declared at instead of the
+            rig's 320 x 160 (same mounts and 120 deg field of view; the model resizes every
+            image to its ``image_hw``). None: the rig's size, which the shipped checkpoints
+            were trained on. ``benchmarks/sensor_resolution.py`` measures what it saves.
+        lidar_points_per_second: the LiDAR's ``points_per_second`` instead of the rig's
+            600,000 (fewer azimuth columns, same 64 channels). None: the rig's.
     """
 
     checkpoint: Path = DEFAULT_CHECKPOINT
@@ -53,10 +59,12 @@ class AgentSettings:
     controller: ControllerConfig = ControllerConfig()
     navigator: tuple[tuple[str, Any], ...] = ()
     light_checkpoint: Path | None = None
+    camera_size: tuple[int, int] | None = None
+    lidar_points_per_second: float | None = None
 
 
 _KEYS = ("checkpoint", "model_every", "det_min_score", "threads", "controller", "navigator",
-         "light_checkpoint")
+         "light_checkpoint", "camera_size", "lidar_points_per_second")
 
 
 def _resolve_config(path_to_conf_file: str | None,
@@ -103,13 +111,28 @@ def _resolve_config(path_to_conf_file: str | None,
     if light is not None and not isinstance(light, str):
         raise ckpt.CheckpointError(f"agent config {path}: light_checkpoint must be a path")
 
+    size = conf.get("camera_size")
+    if size is not None and (
+            not isinstance(size, list) or len(size) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) and 8 <= v <= 4096
+                       for v in size)):
+        raise ckpt.CheckpointError(f"agent config {path}: camera_size must be [width, height], "
+                                   "ints in 8..4096 px")
+    pps = conf.get("lidar_points_per_second")
+    if pps is not None and (not isinstance(pps, (int, float)) or isinstance(pps, bool)
+                            or not 1000 <= pps <= 10_000_000):
+        raise ckpt.CheckpointError(f"agent config {path}: lidar_points_per_second must be a "
+                                   "number in 1000..10000000")
+
     def near(raw: Path) -> Path:  # relative paths are relative to the JSON file
         return raw if raw.is_absolute() else path.parent / raw
 
     return AgentSettings(checkpoint=near(Path(conf.get("checkpoint", default))),
                          model_every=every, det_min_score=(float(floors[0]), float(floors[1])),
                          threads=threads, controller=controller, navigator=navigator,
-                         light_checkpoint=None if light is None else near(Path(light)))
+                         light_checkpoint=None if light is None else near(Path(light)),
+                         camera_size=None if size is None else (size[0], size[1]),
+                         lidar_points_per_second=None if pps is None else float(pps))
 
 
 def navigator_config(checkpoint: dict[str, Any]) -> NavigatorConfig:

@@ -56,7 +56,7 @@ def test_missing_or_corrupt_checkpoint_is_a_clear_error(tmp_path):
     with pytest.raises(ckpt.CheckpointError, match="missing.pt does not exist"):
         InteractionNetAgent().setup(str(conf))
     conf.write_text(json.dumps({"routes": [], "checkpoint": "missing.pt"}))
-    with pytest.raises(ckpt.CheckpointError, match=r"light_checkpoint; got \[.routes.\]"):
+    with pytest.raises(ckpt.CheckpointError, match=r"lidar_points_per_second; got \[.routes.\]"):
         InteractionNetAgent.validate_setup(str(conf))
 
 

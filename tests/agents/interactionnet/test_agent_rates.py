@@ -1,5 +1,5 @@
-"""The sensors render at the model's rate: what the agent declares, and that skipping the
-unread LiDAR sweeps changes nothing the agent does."""
+"""The sensors the agent declares: they render at the model's rate (and skipping the unread
+LiDAR sweeps changes nothing the agent does), and at the sizes its settings ask for."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import dataclasses
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from agents.interactionnet import checkpoint as ckpt
@@ -78,3 +79,24 @@ def test_skipping_the_unread_sweeps_changes_no_record(monkeypatch, tmp_path):
     assert following.extras["summary"]["n_predictions"] > 0
     assert (n_following, n_own) == (30, 60)  # 6 game s at 5 Hz and at 10 Hz
     assert following == own_rate
+
+
+def test_the_shipped_agent_drives_with_smaller_sensors(tmp_path):
+    """128 x 64 cameras and a 150,000 points/s LiDAR reach the shipped model, which drives."""
+    conf = tmp_path / "small.json"
+    conf.write_text(json.dumps({"camera_size": [128, 64], "lidar_points_per_second": 150000}))
+    shapes = []
+    inner = InteractionNetAgent._model_input
+
+    def model_input(self, input_data, *args):
+        shapes.append(tuple(np.asarray(input_data["rgb_front"][1]).shape))
+        return inner(self, input_data, *args)
+
+    route = load_suite("smoke").routes[0]
+    cfg = EpisodeConfig(agent="interactionnet", agent_config=str(conf), profile="lb1",
+                        max_game_s=2.0)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(InteractionNetAgent, "_model_input", model_input)
+        r = run_episode(EpisodeTask(0, 0, route), cfg)
+    assert r.duration_game_s == pytest.approx(2.0, abs=0.1)  # the safety stop at the cut
+    assert shapes and set(shapes) == {(64, 128, 3)} and len(shapes) == 20  # 10 Hz for 2 s

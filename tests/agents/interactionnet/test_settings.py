@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
+import torch
 
 from agents.interactionnet import checkpoint as ckpt
 from agents.interactionnet.agent import InteractionNetAgent
@@ -27,6 +28,12 @@ from agents.interactionnet.settings import _resolve_config
     ({"navigator": {"reach_m": 0}}, "navigator: reach_m must be a number > 0"),
     ({"navigator": {"window_m": True}}, "navigator: window_m must be a number > 0"),
     ({"navigator": {"hold_exit_m": -1}}, "navigator: hold_exit_m must be a number >= 0"),
+    ({"camera_size": [320]}, "camera_size must be \\[width, height\\]"),
+    ({"camera_size": [4, 4]}, "camera_size must be \\[width, height\\], ints in 8..4096"),
+    ({"camera_size": "320x160"}, "camera_size must be"),
+    ({"camera_size": [128.0, 64]}, "camera_size must be"),
+    ({"lidar_points_per_second": 0}, "lidar_points_per_second must be a number in 1000"),
+    ({"lidar_points_per_second": True}, "lidar_points_per_second must be"),
 ])
 def test_agent_config_values_are_checked(tmp_path, conf, words):
     path = tmp_path / "agent.json"
@@ -59,3 +66,28 @@ def test_every_shipped_agent_config_loads():
     assert both.checkpoint.resolve() == light_pt.with_name("cpu-nolight.pt")
     card = json.loads(both.checkpoint.with_suffix(".json").read_text())
     assert card["train"]["drop_light_stops"] is True
+    five = _resolve_config(by_name["model-5hz.json"])
+    assert five.model_every == 4 and five.checkpoint.resolve() == light_pt.with_name("cpu.pt")
+    assert five.camera_size is None and five.lidar_points_per_second is None
+
+
+def test_smaller_sensors_are_declared_and_project_as_the_rig_does(tiny, tmp_path):
+    """Cameras declared at 128 x 64 (the rig's 2:1, the same 120 deg) give the model the same
+    projections into its resized images as the rig's 320 x 160; the LiDAR takes the rate."""
+    from agents.interactionnet.model import InteractionNet
+
+    pt = tmp_path / "m.pt"
+    ckpt.save(pt, {"config": ckpt.config_to_dict(tiny), "model": InteractionNet(tiny).state_dict()})
+    agents = []
+    for extra in ({}, {"camera_size": [128, 64], "lidar_points_per_second": 150000}):
+        conf = tmp_path / "agent.json"
+        conf.write_text(json.dumps({"checkpoint": str(pt), **extra}))
+        agent = InteractionNetAgent()
+        agent.setup(str(conf))
+        agents.append(agent)
+    rig, small = ({s["id"]: s for s in a.sensors()} for a in agents)
+    assert [(small[i]["width"], small[i]["height"]) for i in agents[1]._rgb_ids] == [(128, 64)] * 3
+    assert [(rig[i]["width"], rig[i]["height"]) for i in agents[0]._rgb_ids] == [(320, 160)] * 3
+    assert small["lidar"]["points_per_second"] == 150000.0
+    assert rig["lidar"]["points_per_second"] == 600000
+    assert torch.allclose(agents[0].projections, agents[1].projections, atol=1e-4)
