@@ -69,6 +69,9 @@ def test_every_shipped_agent_config_loads():
     five = _resolve_config(by_name["model-5hz.json"])
     assert five.model_every == 4 and five.checkpoint.resolve() == light_pt.with_name("cpu.pt")
     assert five.camera_size is None and five.lidar_points_per_second is None
+    small = _resolve_config(by_name["model-5hz-small.json"])
+    assert (small.model_every, small.camera_size, small.lidar_points_per_second) == (
+        4, (128, 64), 150000.0)
 
 
 def test_smaller_sensors_are_declared_and_project_as_the_rig_does(tiny, tmp_path):
