@@ -10,10 +10,9 @@ with), nothing privileged. Each tick:
 2. on each new camera frame (the cameras declare ``sensor_tick = model_every / 20 Hz``,
    default 2: 10 Hz, the LiDAR's rate, so the cameras render only when the model reads
    them, and so does the LiDAR when the model reads one sweep; the first tick always), the
-   model runs on the images (resized to
-   ``image_hw``), the LiDAR in the ego frame, the camera projections, command, target
-   and speed (without the BEV map head, which only trains); its plan and predictions are
-   kept in the world frame;
+   model runs on the images (resized to ``image_hw``), the LiDAR in the ego frame, the
+   camera projections, command, target and speed (without the BEV map head, which only
+   trains); its plan and predictions are kept in the world frame;
 3. every tick, the kept plan and predictions are moved into the current ego frame and the
    collision-aware controller (:mod:`.controller`) gives the control.
 

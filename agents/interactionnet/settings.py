@@ -9,6 +9,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from harness.sensors.specs import MAX_IMAGE_SIDE_PX
+
 from . import checkpoint as ckpt
 from .controller_config import ControllerConfig, controller_config
 from .navigation import NavigatorConfig, navigator_fields
@@ -114,10 +116,10 @@ def _resolve_config(path_to_conf_file: str | None,
     size = conf.get("camera_size")
     if size is not None and (
             not isinstance(size, list) or len(size) != 2
-            or not all(isinstance(v, int) and not isinstance(v, bool) and 8 <= v <= 4096
-                       for v in size)):
+            or not all(isinstance(v, int) and not isinstance(v, bool)
+                       and 8 <= v <= MAX_IMAGE_SIDE_PX for v in size)):
         raise ckpt.CheckpointError(f"agent config {path}: camera_size must be [width, height], "
-                                   "ints in 8..4096 px")
+                                   f"ints in 8..{MAX_IMAGE_SIDE_PX} px")
     pps = conf.get("lidar_points_per_second")
     if pps is not None and (not isinstance(pps, (int, float)) or isinstance(pps, bool)
                             or not 1000 <= pps <= 10_000_000):
