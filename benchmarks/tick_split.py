@@ -27,6 +27,7 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
 import argparse  # noqa: E402
 import contextlib  # noqa: E402
 import importlib  # noqa: E402
+import statistics  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from collections import Counter, defaultdict  # noqa: E402
@@ -132,6 +133,15 @@ def drive(route, agent: str, agent_config: str | None, game_s: float
     return split_rows(total, calls, res.duration_game_s, total["run"] - setup), setup, res
 
 
+def median_rows(rounds: list[list[tuple[str, float, int]]]) -> list[tuple[str, float, int]]:
+    """Per label, the median ms per game s over rounds of one config (calls from the first)."""
+    rows = []
+    for label, _, n in rounds[0]:
+        values = [ms for r in rounds for lab, ms, _ in r if lab == label]
+        rows.append((label, statistics.median(values), n))
+    return rows
+
+
 def table(names: list[str], splits: list[list[tuple[str, float, int]]]) -> list[str]:
     """Markdown rows: a part per row, a column (ms per game s, calls) per agent config."""
     head = "| part | " + " | ".join(f"`{n}`: ms per game s (calls)" for n in names) + " |"
@@ -162,27 +172,32 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--agent-configs", nargs="+", default=["default"],
                    help="as ib-eval's --agent-config, one record each; 'default' for none")
     p.add_argument("--game-s", type=float, default=60.0)
+    p.add_argument("--rounds", type=int, default=1,
+                   help="drive every config this many times, in turn; medians are printed")
     p.add_argument("--out", type=Path, default=DOC, help="docs file to write the section to")
     p.add_argument("--no-write", action="store_true")
     args = p.parse_args(argv)
     routes = load_suite(args.suite).routes
-    if not 0 <= args.route < len(routes) or args.game_s <= 0:
-        p.error(f"--route must be in 0..{len(routes) - 1} and --game-s > 0")
+    if not 0 <= args.route < len(routes) or args.game_s <= 0 or args.rounds < 1:
+        p.error(f"--route must be in 0..{len(routes) - 1}, --game-s > 0 and --rounds >= 1")
     route = routes[args.route]
-    names, splits, notes = [], [], []
-    for conf in args.agent_configs:
-        rows, setup, res = drive(route, args.agent, None if conf == "default" else conf,
-                                 args.game_s)
-        names.append(Path(conf).stem if conf != "default" else "default")
-        splits.append(rows)
-        notes.append(f"`{names[-1]}` {res.duration_game_s:.1f} game s, {res.status.value}, "
-                     f"set-up {setup:.1f} s (not counted)")
+    names = [Path(c).stem if c != "default" else "default" for c in args.agent_configs]
+    runs: list[list[list[tuple[str, float, int]]]] = [[] for _ in names]
+    notes = {}
+    for _ in range(args.rounds):  # A B C, A B C, ...: machine drift hits every config alike
+        for k, conf in enumerate(args.agent_configs):
+            rows, setup, res = drive(route, args.agent, None if conf == "default" else conf,
+                                     args.game_s)
+            runs[k].append(rows)
+            notes[names[k]] = f"`{names[k]}` {res.duration_game_s:.1f} game s, {res.status.value}"
+    splits = [median_rows(r) for r in runs]
     given = sys.argv[1:] if argv is None else argv
     cmd = "`" + " ".join([".venv/bin/python benchmarks/tick_split.py", *given]) + "`"
     lines = [
         f"Command: {cmd} ({args.suite} route {route.route_id}, {route.town}, agent "
-        f"`{args.agent}`, one record per config, one after the other, on one core: "
-        f"{'; '.join(notes)}; machine load average {os.getloadavg()[0]:.1f} on 2 cores).",
+        f"`{args.agent}`, {args.rounds} record(s) per config driven in turn on one core, the "
+        f"median of each part over them: {'; '.join(notes.values())}; set-up not counted; "
+        f"machine load average {os.getloadavg()[0]:.1f} on 2 cores).",
         "",
         *table(names, splits),
     ]

@@ -68,3 +68,10 @@ def test_table_aligns_the_parts_of_configs_by_name():
     assert out[3] == "| &nbsp;&nbsp;LiDAR sweep | 20.0 (2) |  |"
     assert out[-3] == "| **loop, all** | **150.0** | **100.0** |"
     assert out[-1] == "| real time, one core | 6.67x | 10.00x |"
+
+
+def test_median_rows_take_each_parts_median_over_rounds():
+    rounds = [[("sensors", 100.0, 4), ("tick", 10.0, 4)],
+              [("sensors", 300.0, 4), ("tick", 30.0, 4)],
+              [("sensors", 200.0, 4), ("tick", 20.0, 4)]]
+    assert bench.median_rows(rounds) == [("sensors", 200.0, 4), ("tick", 20.0, 4)]
