@@ -1,8 +1,9 @@
 """Where a closed-loop tick's wall time goes, per game second, without a profiler.
 
 Drives ``--game-s`` simulated seconds of one route in-process, as ``ib-eval`` drives a record
-(``harness.runner.episode.run_episode``), once for each of ``--agent-configs``, with timers
-around the parts of the loop: the sensors (``_sense``: camera rasterising, camera shading, LiDAR
+(``harness.runner.episode.run_episode``), ``--rounds`` times for each of ``--agent-configs``
+in turn (the median of each part is printed), with timers around the parts of the loop: the
+sensors (``_sense``: camera rasterising, camera shading, LiDAR
 sweeps, the rest), the agent (``_act``; for the InteractionNet agents also the model's input,
 its forward pass and the controller) and the tick (``_tick``: ``World.step``, then the criteria
 and the records). The timers are plain ``perf_counter`` pairs, put on the classes for the run
@@ -119,8 +120,8 @@ def split_rows(total: dict[str, float], calls: Counter, game_s: float, loop_s: f
 
 
 def drive(route, agent: str, agent_config: str | None, game_s: float
-          ) -> tuple[list[tuple[str, float, int]], float, object]:
-    """One record with the timers on: (its split rows, its set-up s, its RouteResult)."""
+          ) -> tuple[list[tuple[str, float, int]], object]:
+    """One record with the timers on: (its split rows, set-up not counted; its RouteResult)."""
     total: dict[str, float] = defaultdict(float)
     calls: Counter = Counter()
     with timers(total, calls):
@@ -130,7 +131,7 @@ def drive(route, agent: str, agent_config: str | None, game_s: float
         raise SystemExit(f"tick_split: the record drove no tick ({res.status.value}); "
                          "nothing to split")
     setup = total["world set-up"] + total["agent set-up"]
-    return split_rows(total, calls, res.duration_game_s, total["run"] - setup), setup, res
+    return split_rows(total, calls, res.duration_game_s, total["run"] - setup), res
 
 
 def median_rows(rounds: list[list[tuple[str, float, int]]]) -> list[tuple[str, float, int]]:
@@ -164,7 +165,8 @@ def table(names: list[str], splits: list[list[tuple[str, float, int]]]) -> list[
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Drive the route once per agent config with the timers on, print and record the split."""
+    """Drive the route ``--rounds`` times per agent config with the timers on, print and
+    record the medians."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--suite", default="longest6-like")
     p.add_argument("--route", type=int, default=0, help="route index in the suite")
@@ -186,8 +188,8 @@ def main(argv: list[str] | None = None) -> int:
     notes = {}
     for _ in range(args.rounds):  # A B C, A B C, ...: machine drift hits every config alike
         for k, conf in enumerate(args.agent_configs):
-            rows, setup, res = drive(route, args.agent, None if conf == "default" else conf,
-                                     args.game_s)
+            rows, res = drive(route, args.agent, None if conf == "default" else conf,
+                              args.game_s)
             runs[k].append(rows)
             notes[names[k]] = f"`{names[k]}` {res.duration_game_s:.1f} game s, {res.status.value}"
     splits = [median_rows(r) for r in runs]
