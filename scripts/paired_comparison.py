@@ -26,6 +26,12 @@ agent that of the differences between their own repetitions of a route (repetiti
 repetition 0, over the routes driven more than once): the traffic seed's noise. When the
 first is much larger, the agents' difference changes from route to route, and more routes,
 not more repetitions, shrink the standard error.
+
+``--join A,B`` reads the run directories A and B as one agent, named ``A+B``: a run driven
+in pieces with different ``--route-ids`` (``ib-eval`` fixes a run's routes, so more routes
+need another ``--out``). They must hold the same agent, suite and profile and no record
+twice; that they ran the same ``--agent-config`` is the caller's word (each ``ib-eval.json``
+names it).
 """
 
 from __future__ import annotations
@@ -116,8 +122,35 @@ def repetition_spread(values: dict[tuple[str, int], float]) -> tuple[int, float]
     return len(d), sample_std(d)
 
 
-def scores(run_dir: Path, metric: str) -> dict[tuple[str, int], float]:
-    """(route id, repetition) -> the metric of each record of a run directory."""
+class JoinError(ValueError):
+    """``--join`` named run directories that cannot be read as one agent."""
+
+
+def scores(run_dirs: Path | list[Path], metric: str) -> dict[tuple[str, int], float]:
+    """(route id, repetition) -> the metric of each record of one run directory, or of
+    several read as one agent (same agent, suite and profile; no record twice)."""
+    if isinstance(run_dirs, Path):
+        run_dirs = [run_dirs]
+    out: dict[tuple[str, int], float] = {}
+    first = None
+    for run_dir in run_dirs:
+        kind, piece = _scores_of(run_dir, metric)
+        if first is not None and kind != first:
+            raise JoinError(f"--join: {run_dir} holds agent/suite/profile {kind}, "
+                            f"{run_dirs[0]} {first}; join pieces of one run only")
+        first = kind
+        twice = sorted(set(out) & set(piece))
+        if twice:
+            rid, rep = twice[0]
+            raise JoinError(f"--join: route {rid} repetition {rep} is in {run_dir} and an "
+                            "earlier directory; join pieces that share no record")
+        out.update(piece)
+    return out
+
+
+def _scores_of(run_dir: Path, metric: str
+               ) -> tuple[tuple[str, str, str], dict[tuple[str, int], float]]:
+    """((agent, suite, profile), the metric by (route id, repetition)) of one run directory."""
     from metrics.io import read_run
     from metrics.scoring import score_result
 
@@ -129,7 +162,8 @@ def scores(run_dir: Path, metric: str) -> dict[tuple[str, int], float]:
         return float(dict(scored.counts).get(metric, 0))
 
     results, meta = read_run(run_dir)
-    return {(r.route_id, r.repetition): value(score_result(r, meta.profile)) for r in results}
+    return (meta.agent, meta.suite, meta.profile), {
+        (r.route_id, r.repetition): value(score_result(r, meta.profile)) for r in results}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -142,13 +176,32 @@ def main(argv: list[str] | None = None) -> int:
                    help="also print the median and each agent's K largest gains over the base")
     p.add_argument("--spread", action="store_true",
                    help="also print the spread of the differences and between repetitions")
+    p.add_argument("--join", action="append", default=[], metavar="A,B",
+                   help="read these run directories as one agent named A+B (repeatable)")
     args = p.parse_args(argv)
-    runs = {d.name: d for d in sorted(args.suite_dir.iterdir())
+    runs = {d.name: [d] for d in sorted(args.suite_dir.iterdir())
             if (d / "results.json").is_file()} if args.suite_dir.is_dir() else {}
+    for group in args.join:
+        names = [n for n in group.split(",") if n]
+        missing = [n for n in names if n not in runs]
+        if len(names) < 2 or missing:
+            print(f"paired_comparison: --join {group!r} needs two or more run directories "
+                  f"of {args.suite_dir}{'; no ' + ', '.join(missing) if missing else ''}",
+                  file=sys.stderr)
+            return 2
+        runs["+".join(names)] = [d for n in names for d in runs.pop(n)]
     if args.base not in runs:
         print(f"paired_comparison: no run directory {args.base!r} with a results.json in "
               f"{args.suite_dir}; pass a suite directory of results/matrix", file=sys.stderr)
         return 2
+    try:
+        return _compare(args, runs)
+    except JoinError as e:
+        print(f"paired_comparison: {e}", file=sys.stderr)
+        return 2
+
+
+def _compare(args: argparse.Namespace, runs: dict[str, list[Path]]) -> int:
     base = scores(runs[args.base], args.metric)
     total = args.metric not in SCORES
     own = "sum" if total else "mean"

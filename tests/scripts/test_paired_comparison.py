@@ -135,3 +135,28 @@ def test_cli_spread_row(tmp_path, capsys):
     # a's repetitions: -10 and +20, std 21.21; b's: -70 alone, std NaN
     assert "std of the differences 32.15" in last
     assert "a 21.21 (2)" in last and "b nan (1)" in last
+
+
+def test_join_reads_pieces_as_one_agent(tmp_path, capsys):
+    _run(tmp_path / "a", "a", {("0", 0): 50.0, ("1", 0): 40.0, ("2", 0): 10.0})
+    _run(tmp_path / "b", "b", {("0", 0): 100.0})
+    _run(tmp_path / "b-rest", "b", {("1", 0): 30.0, ("2", 0): 10.0})
+    assert pc.main([str(tmp_path), "--base", "a", "--metric", "rc", "--join", "b,b-rest"]) == 0
+    rows = [r.split() for r in capsys.readouterr().out.splitlines()[2:]]
+    # one row for the joined pieces: diffs +50, -10, 0 over 3 pairs
+    assert [r[0] for r in rows] == ["b+b-rest"]
+    assert rows[0][1:5] == ["3", "33.33", "46.67", "+13.33"] and rows[0][-1] == "1/1/1"
+
+
+def test_join_refuses_overlaps_other_agents_and_unknown_names(tmp_path, capsys):
+    _run(tmp_path / "a", "a", {("0", 0): 50.0})
+    _run(tmp_path / "b", "b", {("0", 0): 100.0})
+    _run(tmp_path / "b2", "b", {("0", 0): 90.0})  # the same record again
+    _run(tmp_path / "c", "c", {("1", 0): 90.0})
+    assert pc.main([str(tmp_path), "--base", "a", "--join", "b,b2"]) == 2
+    assert "route 0 repetition 0 is in" in capsys.readouterr().err
+    assert pc.main([str(tmp_path), "--base", "a", "--join", "b,c"]) == 2
+    assert "join pieces of one run only" in capsys.readouterr().err
+    assert pc.main([str(tmp_path), "--base", "a", "--join", "b,zz"]) == 2
+    assert "no zz" in capsys.readouterr().err
+    assert pc.main([str(tmp_path), "--base", "a", "--join", "b"]) == 2
