@@ -85,15 +85,42 @@ class RunOutcome:
 def run_identity(spec: RunSpec) -> dict[str, Any]:
     """Everything the records of ``spec`` depend on (not workers or backend, which
     change nothing): suite, route ids, a hash of the route specs, repetitions (which a
-    resume may raise, never lower), profile, agent, agent config, seed offset and step
-    timeout."""
+    resume may raise, never lower), profile, agent, agent config (the path as given and a
+    hash of the file's bytes), seed offset and step timeout."""
     routes = json.dumps([dataclasses.asdict(r) for r in spec.suite.routes], sort_keys=True)
     e = spec.episode
     return {"suite": spec.suite.name, "route_ids": list(spec.suite.route_ids()),
             "routes_sha256": hashlib.sha256(routes.encode()).hexdigest(),
             "repetitions": spec.repetitions, "profile": spec.profile, "agent": e.agent,
-            "agent_config": e.agent_config, "seed_offset": e.seed_offset,
-            "step_timeout_s": e.step_timeout_s}
+            "agent_config": e.agent_config,
+            "agent_config_sha256": _file_sha256(e.agent_config),
+            "seed_offset": e.seed_offset, "step_timeout_s": e.step_timeout_s}
+
+
+def _file_sha256(path: str | None) -> str | None:
+    """The hash of a file's bytes; None for no file (or one that cannot be read)."""
+    if path is None:
+        return None
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def _differs(key: str, theirs: dict[str, Any], ours: dict[str, Any]) -> bool:
+    """Whether ``key`` of a stored identity refuses a resume. The agent config counts by
+    its bytes where both identities hash it, so a run resumes from another checkout or
+    with the path spelt another way; an identity written before the hash (no
+    ``agent_config_sha256``) compares the path."""
+    if key == "repetitions":
+        return False  # _fewer_repetitions decides
+    hashed = theirs.get("agent_config_sha256") is not None and \
+        ours["agent_config_sha256"] is not None
+    if key == "agent_config" and hashed:
+        return False
+    if key == "agent_config_sha256" and "agent_config_sha256" not in theirs:
+        return False
+    return theirs.get(key) != ours[key]
 
 
 def _check_identity(spec: RunSpec) -> None:
@@ -104,7 +131,7 @@ def _check_identity(spec: RunSpec) -> None:
             theirs = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError) as e:
             raise ResumeError(f"--resume: {path} is unreadable ({e})") from None
-        diff = sorted(k for k in ours if k != "repetitions" and theirs.get(k) != ours[k])
+        diff = sorted(k for k in ours if _differs(k, theirs, ours))
         if _fewer_repetitions(theirs.get("repetitions"), spec.repetitions):
             diff.append("repetitions")  # more is fine: the finished ones stay valid
         if diff:

@@ -177,3 +177,41 @@ def test_resume_refuses_fewer_repetitions(tmp_path):
     (tmp_path / "ib-eval.json").unlink()  # the records' own metadata refuses it too
     with pytest.raises(ResumeError, match="repetitions 2 there, 1 now"):
         run_suite(_spec(tmp_path, resume=True, reps=1), work_fn=fake_work)
+
+
+def _with_config(out: Path, config: Path, resume: bool = False) -> RunSpec:
+    return replace(_spec(out, resume=resume), episode=EpisodeConfig(
+        agent="fake", profile="lb1", agent_config=str(config)))
+
+
+def test_resume_counts_the_agent_config_by_its_bytes(tmp_path):
+    here, there = tmp_path / "checkout-a" / "c.json", tmp_path / "checkout-b" / "c.json"
+    for f in (here, there):
+        f.parent.mkdir()
+        f.write_text('{"model_every": 4}\n')
+    out = tmp_path / "run"
+    run_suite(_with_config(out, here), work_fn=fake_work)
+    stored = json.loads((out / "ib-eval.json").read_text())
+    assert stored["agent_config"] == str(here) and len(stored["agent_config_sha256"]) == 64
+    # the same bytes under another path (another checkout): the records stay valid
+    assert run_suite(_with_config(out, there, resume=True), work_fn=fake_work).kept == 8
+    there.write_text('{"model_every": 2}\n')  # the same path, other bytes: refused
+    with pytest.raises(ResumeError, match="was run with other agent_config_sha256"):
+        run_suite(_with_config(out, there, resume=True), work_fn=fake_work)
+
+
+def test_resume_of_an_identity_without_the_hash_compares_the_path(tmp_path):
+    config = tmp_path / "c.json"
+    config.write_text("{}\n")
+    out = tmp_path / "run"
+    run_suite(_with_config(out, config), work_fn=fake_work)
+    path = out / "ib-eval.json"
+    old = json.loads(path.read_text())
+    del old["agent_config_sha256"]  # as ib-eval wrote it before the hash
+    path.write_text(json.dumps(old))
+    assert run_suite(_with_config(out, config, resume=True), work_fn=fake_work).kept == 8
+    path.write_text(json.dumps(old))  # the resume wrote the hash; take it out again
+    moved = tmp_path / "d.json"
+    moved.write_text("{}\n")
+    with pytest.raises(ResumeError, match="was run with other agent_config;"):
+        run_suite(_with_config(out, moved, resume=True), work_fn=fake_work)
