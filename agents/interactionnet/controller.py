@@ -89,13 +89,12 @@ def _headings(path: np.ndarray, yaw0: np.ndarray, min_step: float) -> np.ndarray
     A step shorter than ``min_step`` keeps the previous heading (``yaw0`` (N,) at start).
     """
     d = np.diff(path, axis=1)  # (N, T, 2)
-    out = np.empty(d.shape[:2])
-    prev = yaw0.astype(float).copy()
-    for t in range(d.shape[1]):
-        moving = np.hypot(d[:, t, 0], d[:, t, 1]) > min_step
-        prev = np.where(moving, np.arctan2(d[:, t, 1], d[:, t, 0]), prev)
-        out[:, t] = prev
-    return out
+    moving = np.hypot(d[..., 0], d[..., 1]) > min_step  # (N, T)
+    src = np.concatenate([yaw0.astype(float)[:, None],  # (N, T+1): yaw0, then each step's
+                          np.arctan2(d[..., 1], d[..., 0])], axis=1)
+    # the last moving step up to t (-1: none yet), as a column of src: a forward fill
+    last = np.maximum.accumulate(np.where(moving, np.arange(d.shape[1]), -1), axis=1)
+    return np.take_along_axis(src, last + 1, axis=1)  # (N, T)
 
 
 def boxes_overlap(

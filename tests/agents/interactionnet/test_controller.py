@@ -15,6 +15,7 @@ from agents.interactionnet.controller import (
     ControllerConfig,
     PlanForControl,
     StopReason,
+    _headings,
     boxes_overlap,
     menger_curvature,
 )
@@ -331,3 +332,14 @@ def test_stuck_rule_fields_are_checked():
     for fields in ({"stuck_ticks": -1}, {"force_throttle": 1.5}, {"force_ticks": -2}):
         with pytest.raises(ValueError, match="stuck_ticks and force_ticks"):
             controller_config(fields)
+
+
+def test_headings_hold_the_last_moving_step():
+    # car 0: stands (yaw0 kept), moves +y (90 deg), stands again (kept), moves -x (180 deg);
+    # car 1: moves +x at once, then short steps below min_step keep 0
+    path = np.array([[[0, 0], [0, 0.05], [0, 1.05], [0, 1.1], [-1, 1.1]],
+                     [[0, 0], [2, 0], [2.05, 0.05], [2.1, 0.0], [2.1, 0.05]]], float)
+    yaw = _headings(path, np.array([0.3, -1.0]), min_step=0.1)  # (2, 4)
+    np.testing.assert_allclose(yaw, [[0.3, math.pi / 2, math.pi / 2, math.pi],
+                                     [0.0, 0.0, 0.0, 0.0]])
+    assert _headings(path[:, :1], np.array([0.3, -1.0]), 0.1).shape == (2, 0)
