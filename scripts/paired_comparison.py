@@ -30,13 +30,15 @@ not more repetitions, shrink the standard error.
 ``--join A,B`` reads the run directories A and B as one agent, named ``A+B``: a run driven
 in pieces with different ``--route-ids`` (``ib-eval`` fixes a run's routes, so more routes
 need another ``--out``). They must hold the same agent, suite and profile and no record
-twice; that they ran the same ``--agent-config`` is the caller's word (each ``ib-eval.json``
-names it).
+twice, and where both ``ib-eval.json`` files hold them, the same seed offset, step timeout
+and ``--agent-config`` bytes (``agent_config_sha256``; a run written before that hash names
+only the config's path, and then the same config is the caller's word).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from pathlib import Path
@@ -139,6 +141,8 @@ def scores(run_dirs: Path | list[Path], metric: str) -> dict[tuple[str, int], fl
             raise JoinError(f"--join: {run_dir} holds agent/suite/profile {kind}, "
                             f"{run_dirs[0]} {first}; join pieces of one run only")
         first = kind
+        if run_dir is not run_dirs[0]:
+            _same_options(run_dirs[0], run_dir)
         twice = sorted(set(out) & set(piece))
         if twice:
             rid, rep = twice[0]
@@ -146,6 +150,27 @@ def scores(run_dirs: Path | list[Path], metric: str) -> dict[tuple[str, int], fl
                             "earlier directory; join pieces that share no record")
         out.update(piece)
     return out
+
+
+JOIN_KEYS = ("seed_offset", "step_timeout_s", "agent_config_sha256")
+"""Keys of ``ib-eval.json`` (``harness.runner.suite_runner.run_identity``) that the pieces
+of one run share; the route ids and their hash differ by design."""
+
+
+def _same_options(a: Path, b: Path) -> None:
+    """Raise JoinError where the ``ib-eval.json`` of ``a`` and ``b`` both hold a key of
+    JOIN_KEYS with different values."""
+    def identity(d: Path) -> dict:
+        try:
+            return json.loads((d / "ib-eval.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return {}
+
+    ia, ib = identity(a), identity(b)
+    for key in JOIN_KEYS:
+        if ia.get(key) is not None and ib.get(key) is not None and ia[key] != ib[key]:
+            raise JoinError(f"--join: {a} and {b} were run with other {key}; join pieces "
+                            "of one run only")
 
 
 def _scores_of(run_dir: Path, metric: str
@@ -184,10 +209,10 @@ def main(argv: list[str] | None = None) -> int:
     for group in args.join:
         names = [n for n in group.split(",") if n]
         missing = [n for n in names if n not in runs]
-        if len(names) < 2 or missing:
-            print(f"paired_comparison: --join {group!r} needs two or more run directories "
-                  f"of {args.suite_dir}{'; no ' + ', '.join(missing) if missing else ''}",
-                  file=sys.stderr)
+        if len(set(names)) < 2 or len(set(names)) < len(names) or missing:
+            lacking = f"; no {', '.join(missing)}" if missing else ""
+            print(f"paired_comparison: --join {group!r} needs two or more different run "
+                  f"directories of {args.suite_dir}{lacking}", file=sys.stderr)
             return 2
         runs["+".join(names)] = [d for n in names for d in runs.pop(n)]
     if args.base not in runs:

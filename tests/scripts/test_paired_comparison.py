@@ -160,3 +160,23 @@ def test_join_refuses_overlaps_other_agents_and_unknown_names(tmp_path, capsys):
     assert pc.main([str(tmp_path), "--base", "a", "--join", "b,zz"]) == 2
     assert "no zz" in capsys.readouterr().err
     assert pc.main([str(tmp_path), "--base", "a", "--join", "b"]) == 2
+
+
+def test_join_refuses_pieces_run_with_other_options(tmp_path, capsys):
+    import json
+
+    _run(tmp_path / "a", "a", {("0", 0): 50.0})
+    _run(tmp_path / "b", "b", {("0", 0): 100.0})
+    _run(tmp_path / "b2", "b", {("1", 0): 90.0})
+    ident = {"seed_offset": 0, "step_timeout_s": 10.0, "agent_config_sha256": "aa"}
+    (tmp_path / "b" / "ib-eval.json").write_text(json.dumps(ident))
+    (tmp_path / "b2" / "ib-eval.json").write_text(json.dumps(ident | {"route_ids": ["1"]}))
+    assert pc.main([str(tmp_path), "--base", "a", "--join", "b,b2"]) == 0  # route ids may differ
+    capsys.readouterr()
+    (tmp_path / "b2" / "ib-eval.json").write_text(json.dumps(ident | {"agent_config_sha256": "bb"}))
+    assert pc.main([str(tmp_path), "--base", "a", "--join", "b,b2"]) == 2
+    assert "other agent_config_sha256" in capsys.readouterr().err
+    # an identity written before the hash: the config cannot be checked, so it is not refused
+    (tmp_path / "b2" / "ib-eval.json").write_text(json.dumps({"seed_offset": 0}))
+    assert pc.main([str(tmp_path), "--base", "a", "--join", "b,b2"]) == 0
+    assert pc.main([str(tmp_path), "--base", "a", "--join", "b,b"]) == 2
