@@ -232,7 +232,8 @@ def _compare(args: argparse.Namespace, runs: dict[str, list[Path]]) -> int:
     own = "sum" if total else "mean"
     print(f"{args.suite_dir}: {args.metric} of each agent minus {args.base}'s, paired "
           f"on (route, repetition){'; less is better' if total else ''}")
-    print(f"agent                 pairs   base {own}  agent {own}   mean diff   std err   "
+    width = max([20, *(len(name) for name in runs)])  # a joined name may be longer
+    print(f"{'agent':<{width + 2}}pairs   base {own}  agent {own}   mean diff   std err   "
           "wins/ties/losses")
     for name, run in runs.items():
         if name == args.base:
@@ -240,10 +241,10 @@ def _compare(args: argparse.Namespace, runs: dict[str, list[Path]]) -> int:
         other = scores(run, args.metric)
         n, mean, se, w, t, lo = paired(base, other, more_is_better=not total)
         if n == 0:  # a run just started, or one on other routes: nothing to compare yet
-            print(f"{name:<20} {n:>6}  no record in common with {args.base}")
+            print(f"{name:<{width}} {n:>6}  no record in common with {args.base}")
             continue
         b, o = own_values(base, other, total)
-        print(f"{name:<20} {n:>6}  {b:>9.2f}  {o:>10.2f}  {mean:>+10.2f}  {se:>8.2f}   "
+        print(f"{name:<{width}} {n:>6}  {b:>9.2f}  {o:>10.2f}  {mean:>+10.2f}  {se:>8.2f}   "
               f"{w}/{t}/{lo}")
         if args.largest > 0:
             median, top, rest = largest(base, other, args.largest)

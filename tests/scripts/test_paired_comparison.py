@@ -138,14 +138,19 @@ def test_cli_spread_row(tmp_path, capsys):
 
 
 def test_join_reads_pieces_as_one_agent(tmp_path, capsys):
+    piece, rest = "interactionnet-5hz", "interactionnet-5hz-rest"  # joined: 42 characters
     _run(tmp_path / "a", "a", {("0", 0): 50.0, ("1", 0): 40.0, ("2", 0): 10.0})
-    _run(tmp_path / "b", "b", {("0", 0): 100.0})
-    _run(tmp_path / "b-rest", "b", {("1", 0): 30.0, ("2", 0): 10.0})
-    assert pc.main([str(tmp_path), "--base", "a", "--metric", "rc", "--join", "b,b-rest"]) == 0
-    rows = [r.split() for r in capsys.readouterr().out.splitlines()[2:]]
+    _run(tmp_path / piece, "b", {("0", 0): 100.0})
+    _run(tmp_path / rest, "b", {("1", 0): 30.0, ("2", 0): 10.0})
+    assert pc.main([str(tmp_path), "--base", "a", "--metric", "rc", "--join",
+                    f"{piece},{rest}"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    rows = [r.split() for r in lines[2:]]
     # one row for the joined pieces: diffs +50, -10, 0 over 3 pairs
-    assert [r[0] for r in rows] == ["b+b-rest"]
+    assert [r[0] for r in rows] == [f"{piece}+{rest}"]
     assert rows[0][1:5] == ["3", "33.33", "46.67", "+13.33"] and rows[0][-1] == "1/1/1"
+    # the columns stay aligned under the long name
+    assert lines[1].index("pairs") + len("pairs") == lines[2].index(" 3 ") + 2
 
 
 def test_join_refuses_overlaps_other_agents_and_unknown_names(tmp_path, capsys):
