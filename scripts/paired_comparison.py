@@ -128,11 +128,9 @@ class JoinError(ValueError):
     """``--join`` named run directories that cannot be read as one agent."""
 
 
-def scores(run_dirs: Path | list[Path], metric: str) -> dict[tuple[str, int], float]:
-    """(route id, repetition) -> the metric of each record of one run directory, or of
-    several read as one agent (same agent, suite and profile; no record twice)."""
-    if isinstance(run_dirs, Path):
-        run_dirs = [run_dirs]
+def scores(run_dirs: list[Path], metric: str) -> dict[tuple[str, int], float]:
+    """(route id, repetition) -> the metric of each record of the run directories, read as
+    one agent (same agent, suite and profile; no record twice)."""
     out: dict[tuple[str, int], float] = {}
     first = None
     for run_dir in run_dirs:
