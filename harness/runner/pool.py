@@ -10,6 +10,10 @@ OOM kill) or goes silent for ``silence_limit_s`` is replaced, and its record is 
 once; a second death records ``Failed - Simulation crashed``. Workers ignore SIGINT; the
 parent stops them when it is interrupted.
 
+Every worker (process or Ray task) caps its native thread pools at ``native_threads``
+(:mod:`harness.runner.threads`) before it runs a record, so that N workers on N cores do not
+contend for cores inside BLAS and OpenCV calls.
+
 Ray backend: one Ray task per record (``max_retries`` = one retry on a worker death), on a
 local Ray started with ``num_cpus = workers`` or on the cluster at ``ray_address``.
 """
@@ -34,6 +38,7 @@ from harness.runner.episode import (
     failed_result,
     run_episode,
 )
+from harness.runner.threads import limit_native_threads
 from metrics.records import RouteResult, RouteStatus
 
 WorkFn = Callable[[EpisodeTask, EpisodeConfig, ReportFn | None], RouteResult]
@@ -62,6 +67,9 @@ class PoolConfig:
             this long is killed as dead; None derives
             ``max(setup_timeout, 3 * step_timeout) + 60`` s.
         start_method: multiprocessing start method of the process backend.
+        native_threads: threads of each worker's BLAS, OpenMP and OpenCV pools
+            (:func:`harness.runner.threads.limit_native_threads`); None leaves the
+            libraries' defaults (one thread per core in each pool of each worker).
     """
 
     workers: int = 1
@@ -70,12 +78,15 @@ class PoolConfig:
     max_attempts: int = 2
     silence_limit_s: float | None = None
     start_method: str = "fork"
+    native_threads: int | None = 1
 
     def __post_init__(self) -> None:
         if self.workers < 1:
             raise ValueError(f"workers must be >= 1, got {self.workers}")
         if self.max_attempts < 1:
             raise ValueError(f"max_attempts must be >= 1, got {self.max_attempts}")
+        if self.native_threads is not None and self.native_threads < 1:
+            raise ValueError(f"native_threads must be >= 1 or None, got {self.native_threads}")
 
 
 def _crash(task: EpisodeTask, why: str) -> RouteResult:
@@ -92,10 +103,13 @@ def _guarded(work_fn: WorkFn, task: EpisodeTask, config: EpisodeConfig,
                             + traceback.format_exc().replace("\n", " | "))
 
 
-def _worker_main(conn: Connection, work_fn: WorkFn, config: EpisodeConfig) -> None:
+def _worker_main(conn: Connection, work_fn: WorkFn, config: EpisodeConfig,
+                 threads: int | None) -> None:
     """A process worker: run tasks from ``conn`` until told to stop (``None``)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides on interrupts
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if threads is not None:
+        limit_native_threads(threads)
     while True:
         try:
             task = conn.recv()
@@ -108,9 +122,9 @@ def _worker_main(conn: Connection, work_fn: WorkFn, config: EpisodeConfig) -> No
 
 
 class _Worker:
-    def __init__(self, ctx, work_fn: WorkFn, config: EpisodeConfig):
+    def __init__(self, ctx, work_fn: WorkFn, config: EpisodeConfig, threads: int | None):
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_worker_main, args=(child, work_fn, config),
+        self.proc = ctx.Process(target=_worker_main, args=(child, work_fn, config, threads),
                                 name="ib-eval-worker")
         self.proc.start()
         child.close()
@@ -168,13 +182,16 @@ class _ProcessPool:
         self.pending: deque[EpisodeTask] = deque()
         self.workers: list[_Worker] = []
 
+    def _spawn(self) -> _Worker:
+        return _Worker(self.ctx, self.work_fn, self.config, self.pool.native_threads)
+
     def run(self, tasks: Iterable[EpisodeTask]) -> None:
         self.pending.extend(tasks)
         n = min(self.pool.workers, len(self.pending))
         if self.pool.start_method == "fork" and self.work_fn is run_episode:
             _preload()
         try:
-            self.workers = [_Worker(self.ctx, self.work_fn, self.config) for _ in range(n)]
+            self.workers = [self._spawn() for _ in range(n)]
             while self.pending or any(w.task for w in self.workers):
                 for w in self.workers:
                     if w.task is None and self.pending:
@@ -227,11 +244,14 @@ class _ProcessPool:
         else:
             self.on_result(task, _crash(task, f"{why}; {tries} attempt(s)"))
         if self.pending:
-            self.workers.append(_Worker(self.ctx, self.work_fn, self.config))
+            self.workers.append(self._spawn())
 
 
-def _ray_task(work_fn: WorkFn, task: EpisodeTask, config: EpisodeConfig) -> RouteResult:
+def _ray_task(work_fn: WorkFn, task: EpisodeTask, config: EpisodeConfig,
+              threads: int | None) -> RouteResult:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if threads is not None:
+        limit_native_threads(threads)
     return _guarded(work_fn, task, config, None)
 
 
@@ -249,7 +269,7 @@ def _run_ray(tasks: list[EpisodeTask], pool: PoolConfig, config: EpisodeConfig,
     refs: dict = {}
     try:
         remote = ray.remote(num_cpus=1, max_retries=pool.max_attempts - 1)(_ray_task)
-        refs = {remote.remote(work_fn, t, config): t for t in tasks}
+        refs = {remote.remote(work_fn, t, config, pool.native_threads): t for t in tasks}
         while refs:
             done, _ = ray.wait(list(refs), num_returns=1, timeout=1.0)
             for ref in done:

@@ -29,6 +29,14 @@ def _ok(task, config, report) -> RouteResult:
                        extras={"pid": os.getpid()})
 
 
+def _threads(task, config, report) -> RouteResult:
+    from harness.runner.threads import native_threads
+
+    result = _ok(task, config, report)
+    result.extras["threads"] = native_threads()
+    return result
+
+
 def _die_on_route_1(task, config, report) -> RouteResult:
     if task.index == 1:
         os._exit(3)
@@ -101,7 +109,45 @@ def test_silent_worker_is_killed():
     assert got[(1, 0)].status is RouteStatus.COMPLETED
 
 
+def test_workers_cap_native_threads_at_one_by_default():
+    import numpy  # noqa: F401  (loads OpenBLAS in the parent, before the workers fork)
+
+    from harness.runner.threads import native_threads
+
+    if max(native_threads().values()) == 1:
+        pytest.skip("this machine's libraries already run one thread per pool")
+    got = _collect(_tasks(2), _threads)
+    for result in got.values():
+        counts = result.extras["threads"]
+        assert {"blas", "opencv"} <= set(counts) and set(counts.values()) == {1}, counts
+    free = _collect(_tasks(1), _threads, pool=PoolConfig(workers=1, native_threads=None))
+    assert max(free[(0, 0)].extras["threads"].values()) > 1
+
+
+def test_the_thread_cap_changes_no_record_of_the_shipped_sensor_agent():
+    """InteractionNet (torch, numpy, OpenCV) on smoke route 0 for 7 game s in a worker with
+    the libraries' default pools and in one capped at 1 thread: the same record."""
+    import dataclasses
+
+    from routes import load_suite
+
+    task = EpisodeTask(0, 0, load_suite("smoke").routes[0])
+    config = EpisodeConfig(agent="interactionnet", profile="lb1", max_game_s=7.0)
+    got: list[RouteResult] = []
+    for threads in (None, 1):
+        run_tasks([task], config, PoolConfig(workers=1, native_threads=threads),
+                  lambda _t, r: got.append(r))
+    records = [dataclasses.replace(r, duration_system_s=0.0, extras={
+        k: v for k, v in r.extras.items() if not k.startswith("wall_")}) for r in got]
+    assert len(records) == 2
+    assert records[0].duration_game_s == pytest.approx(7.0, abs=0.1)
+    assert records[0].extras["summary"]["n_predictions"] > 0
+    assert records[0] == records[1]
+
+
 def test_pool_config_rejects_zero_workers():
     with pytest.raises(ValueError):
         PoolConfig(workers=0)
+    with pytest.raises(ValueError):
+        PoolConfig(native_threads=0)
     assert Backend("ray") is Backend.RAY

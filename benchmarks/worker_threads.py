@@ -1,0 +1,136 @@
+"""What the workers' thread cap is worth: the same records run by ``--workers N`` with each
+worker's native pools left at the libraries' defaults and capped at 1 thread.
+
+Runs the suite's ``--routes`` (one record each, repetition 0, cut at ``--game-s``) through
+``harness.runner.pool.run_tasks`` as ``ib-eval`` runs them, once per variant per round, the
+variants in turn and their order reversed every other round (A B, B A, ...), so that the
+machine's drift hits both alike. Prints, per variant, the median over rounds of the pool's
+wall time (forking, set-up and driving), the records' own system time per game second, and
+the game seconds played per wall second; and whether the two variants' records are the same
+(they must be: the cap changes no result). A record still running at ``--game-s`` ends as
+``Failed - Simulation crashed``: that is the safety stop at the cut, not a fault. Writes the
+table between its markers in docs/performance.md (``--no-write`` to skip).
+
+    .venv/bin/python benchmarks/worker_threads.py --suite longest6-like --routes 0 1 \\
+        --workers 2 --game-s 120 --rounds 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from docs_section import write_section  # noqa: E402
+
+from harness.runner.episode import EpisodeConfig, EpisodeTask  # noqa: E402
+from harness.runner.pool import PoolConfig, run_tasks  # noqa: E402
+from metrics.records import RouteResult  # noqa: E402
+from routes import load_suite  # noqa: E402
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "performance.md"
+BEGIN, END = "<!-- worker_threads:begin -->", "<!-- worker_threads:end -->"
+VARIANTS = (("library defaults", None), ("capped at 1", 1))
+
+
+@dataclasses.dataclass(frozen=True)
+class Round:
+    """One pool run: wall s of ``run_tasks``, the records' game s and system s (sums)."""
+
+    wall_s: float
+    game_s: float
+    system_s: float
+    records: tuple[RouteResult, ...]
+
+
+def run_round(tasks: list[EpisodeTask], config: EpisodeConfig, workers: int,
+              threads: int | None) -> Round:
+    """Run ``tasks`` once over ``workers`` workers with the given native thread cap."""
+    got: list[RouteResult] = []
+    t0 = time.perf_counter()
+    run_tasks(tasks, config, PoolConfig(workers=workers, native_threads=threads),
+              lambda _t, r: got.append(r))
+    wall = time.perf_counter() - t0
+    got.sort(key=lambda r: r.route_id)
+    return Round(wall, sum(r.duration_game_s for r in got),
+                 sum(r.duration_system_s for r in got), tuple(got))
+
+
+def comparable(r: RouteResult) -> RouteResult:
+    """The record without its wall times (the only fields the variants may differ in)."""
+    extras = {k: v for k, v in r.extras.items() if not k.startswith("wall_")}
+    return dataclasses.replace(r, duration_system_s=0.0, extras=extras)
+
+
+def table(rounds: list[list[Round]]) -> list[str]:
+    """Markdown rows, one per variant: medians over rounds, and the ratio to the first."""
+    out = ["| worker pools | pool wall s | record system ms per game s | game s per wall s "
+           "| wall / library defaults |", "|---|---:|---:|---:|---:|"]
+    base = statistics.median(r.wall_s for r in rounds[0])
+    for (name, _), runs in zip(VARIANTS, rounds):
+        wall = statistics.median(r.wall_s for r in runs)
+        per = statistics.median(1e3 * r.system_s / r.game_s for r in runs)
+        rate = statistics.median(r.game_s / r.wall_s for r in runs)
+        out.append(f"| {name} | {wall:.1f} | {per:.1f} | {rate:.2f} | {wall / base:.2f} |")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run both variants ``--rounds`` times, print and record the medians."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--suite", default="longest6-like")
+    p.add_argument("--routes", type=int, nargs="+", default=[0, 1],
+                   help="route indices in the suite, one record each")
+    p.add_argument("--agent", default="interactionnet")
+    p.add_argument("--agent-config", default=None)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--game-s", type=float, default=120.0)
+    p.add_argument("--rounds", type=int, default=3)
+    p.add_argument("--out", type=Path, default=DOC, help="docs file to write the section to")
+    p.add_argument("--no-write", action="store_true")
+    args = p.parse_args(argv)
+    routes = load_suite(args.suite).routes
+    if (not all(0 <= i < len(routes) for i in args.routes) or args.game_s <= 0
+            or args.rounds < 1 or args.workers < 1):
+        p.error(f"--routes must be in 0..{len(routes) - 1}, --game-s > 0, --rounds >= 1 "
+                "and --workers >= 1")
+    tasks = [EpisodeTask(i, 0, routes[i]) for i in args.routes]
+    config = EpisodeConfig(agent=args.agent, agent_config=args.agent_config,
+                           max_game_s=args.game_s)
+    rounds: list[list[Round]] = [[] for _ in VARIANTS]
+    for k in range(args.rounds):
+        order = range(len(VARIANTS)) if k % 2 == 0 else reversed(range(len(VARIANTS)))
+        for v in order:
+            rounds[v].append(run_round(tasks, config, args.workers, VARIANTS[v][1]))
+            r = rounds[v][-1]
+            print(f"round {k + 1} {VARIANTS[v][0]}: {r.wall_s:.1f} s wall, "
+                  f"{r.game_s:.1f} game s", flush=True)
+    same = all([comparable(r) for r in a.records] == [comparable(r) for r in b.records]
+               for a, b in zip(rounds[0], rounds[1]))
+    statuses = sorted({r.status.value for runs in rounds for x in runs for r in x.records})
+    given = sys.argv[1:] if argv is None else argv
+    cmd = "`" + " ".join([".venv/bin/python benchmarks/worker_threads.py", *given]) + "`"
+    lines = [
+        f"Command: {cmd} ({args.suite} routes {', '.join(routes[i].route_id for i in args.routes)}"
+        f", agent `{args.agent}`, {args.workers} worker(s), {args.rounds} round(s) of each "
+        f"variant in turn, medians; records: {', '.join(statuses)}; the two variants' records "
+        f"{'are the same' if same else 'DIFFER'}; machine load average "
+        f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores).",
+        "",
+        *table(rounds),
+    ]
+    body = "\n".join(lines)
+    print(body)
+    if not args.no_write:
+        write_section(args.out, BEGIN, END, "Worker thread pools", body)
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
