@@ -93,7 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run directory (default results/<suite>/<agent>/<timestamp>/)")
     p.add_argument("--resume", action="store_true",
                    help="continue the run in --out DIR from its results.json (with the same "
-                        "options; --repetitions may grow: only the new ones are driven)")
+                        "options; --repetitions may grow and --route-ids may add routes: "
+                        "only the new records are driven)")
     p.add_argument("--seed", type=_nonnegative_int, default=0, metavar="S",
                    help="added to every route seed (repetition k: route seed + S + k)")
     p.add_argument("--route-ids", nargs="+", metavar="ID",

@@ -4,7 +4,8 @@ Records are ordered by (route index in the suite, repetition) in every output, w
 finished first. After each record the whole run directory is rewritten through
 :func:`metrics.io.write_run` (``results.json`` first, atomically), so a SIGKILL at any
 moment leaves a valid ``results.json`` holding every record finished so far. ``--resume``
-reads it back: its records are kept, the missing ones are run, none is run twice.
+reads it back: its records are kept, the missing ones are run, none is run twice. A resume
+may raise ``--repetitions`` and add ``--route-ids``; it never drops or changes a route.
 SIGINT stops the workers and keeps what finished.
 """
 
@@ -87,14 +88,35 @@ def run_identity(spec: RunSpec) -> dict[str, Any]:
     change nothing): suite, route ids, a hash of the route specs, repetitions (which a
     resume may raise, never lower), profile, agent, agent config (the path as given and a
     hash of the file's bytes), seed offset and step timeout."""
-    routes = json.dumps([dataclasses.asdict(r) for r in spec.suite.routes], sort_keys=True)
     e = spec.episode
     return {"suite": spec.suite.name, "route_ids": list(spec.suite.route_ids()),
-            "routes_sha256": hashlib.sha256(routes.encode()).hexdigest(),
+            "routes_sha256": _routes_sha256(spec.suite.routes),
             "repetitions": spec.repetitions, "profile": spec.profile, "agent": e.agent,
             "agent_config": e.agent_config,
             "agent_config_sha256": _file_sha256(e.agent_config),
             "seed_offset": e.seed_offset, "step_timeout_s": e.step_timeout_s}
+
+
+def _routes_sha256(routes) -> str:
+    """The hash of route specs, in the order given (suite order)."""
+    text = json.dumps([dataclasses.asdict(r) for r in routes], sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _adds_routes(theirs: dict[str, Any], spec: RunSpec) -> bool:
+    """Whether ``spec`` keeps every route of the stored run unchanged and adds others: the
+    stored route ids are a proper subset of ours, and our specs of those routes hash to the
+    stored ``routes_sha256``, so no record that stays was driven on a route that has since
+    changed. A record depends on its route and repetition only (seed ``route.seed + k``),
+    not on the other routes of the run."""
+    stored = theirs.get("route_ids")
+    if not isinstance(stored, list):
+        return False
+    ids, ours = set(stored), set(spec.suite.route_ids())
+    if not ids < ours:
+        return False
+    kept = [r for r in spec.suite.routes if r.route_id in ids]
+    return _routes_sha256(kept) == theirs.get("routes_sha256")
 
 
 def _file_sha256(path: str | None) -> str | None:
@@ -123,20 +145,28 @@ def _differs(key: str, theirs: dict[str, Any], ours: dict[str, Any]) -> bool:
     return theirs.get(key) != ours[key]
 
 
-def _check_identity(spec: RunSpec) -> None:
+def _check_identity(spec: RunSpec) -> bool:
+    """Refuse a resume of another run; True when the resume adds routes to the stored run
+    (:func:`_adds_routes`), False when it has the same routes or no identity is stored."""
     path = spec.out_dir / IDENTITY_FILE
     ours = run_identity(spec)
-    if path.is_file():
-        try:
-            theirs = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as e:
-            raise ResumeError(f"--resume: {path} is unreadable ({e})") from None
-        diff = sorted(k for k in ours if _differs(k, theirs, ours))
-        if _fewer_repetitions(theirs.get("repetitions"), spec.repetitions):
-            diff.append("repetitions")  # more is fine: the finished ones stay valid
-        if diff:
-            raise ResumeError(f"--resume: {spec.out_dir} was run with other "
-                              f"{', '.join(diff)}; use the same options or another --out")
+    if not path.is_file():
+        return False
+    try:
+        theirs = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as e:
+        raise ResumeError(f"--resume: {path} is unreadable ({e})") from None
+    adds = _adds_routes(theirs, spec)
+    diff = sorted(k for k in ours if _differs(k, theirs, ours)
+                  and not (adds and k in ("route_ids", "routes_sha256")))
+    if _fewer_repetitions(theirs.get("repetitions"), spec.repetitions):
+        diff.append("repetitions")  # more is fine: the finished ones stay valid
+    if diff:
+        hint = (" (a resume may add --route-ids, never drop or change a route)"
+                if "route_ids" in diff or "routes_sha256" in diff else "")
+        raise ResumeError(f"--resume: {spec.out_dir} was run with other "
+                          f"{', '.join(diff)}{hint}; use the same options or another --out")
+    return adds
 
 
 def _fewer_repetitions(theirs: object, ours: int) -> bool:
@@ -152,8 +182,10 @@ def plan_tasks(suite: Suite, repetitions: int) -> list[EpisodeTask]:
             for k in range(repetitions)]
 
 
-def _resumed(spec: RunSpec, tasks: list[EpisodeTask]) -> dict[tuple[int, int], RouteResult]:
-    """The finished records of ``spec.out_dir``, by task key."""
+def _resumed(spec: RunSpec, tasks: list[EpisodeTask],
+             adds_routes: bool) -> dict[tuple[int, int], RouteResult]:
+    """The finished records of ``spec.out_dir``, by task key (``adds_routes``: the stored
+    run may have fewer routes, as its identity allowed)."""
     where = spec.out_dir / "results.json"
     for stale in spec.out_dir.glob(".*.tmp"):  # temp files of a killed atomic write
         stale.unlink(missing_ok=True)
@@ -169,7 +201,8 @@ def _resumed(spec: RunSpec, tasks: list[EpisodeTask]) -> dict[tuple[int, int], R
             spec.total // spec.repetitions)
     names = ("agent", "suite", "profile", "repetitions", "routes")
     bad = [(n, a, b) for n, a, b in zip(names, theirs, ours)
-           if (_fewer_repetitions(a, b) if n == "repetitions" else a != b)]
+           if (_fewer_repetitions(a, b) if n == "repetitions" else
+               a > b if n == "routes" and adds_routes else a != b)]
     if bad:
         diff = "; ".join(f"{n} {a!r} there, {b!r} now" for n, a, b in bad)
         raise ResumeError(f"--resume: {where} holds another run ({diff}); use another --out "
@@ -227,9 +260,8 @@ def run_suite(spec: RunSpec,
         raise ValueError(f"episode profile {spec.episode.profile!r} != run profile "
                          f"{spec.profile!r}")
     tasks = plan_tasks(spec.suite, spec.repetitions)
-    if spec.resume:
-        _check_identity(spec)
-    kept = _resumed(spec, tasks) if spec.resume else {}
+    adds_routes = _check_identity(spec) if spec.resume else False
+    kept = _resumed(spec, tasks, adds_routes) if spec.resume else {}
     todo = [t for t in tasks if t.key not in kept]
     writer = _Writer(spec, kept)
     writer.flush()  # a valid results.json from the start (progress [kept, total])

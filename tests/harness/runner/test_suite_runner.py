@@ -98,6 +98,36 @@ def test_resume_refuses_records_outside_the_run(tmp_path):
         run_suite(_spec(tmp_path, resume=True), work_fn=fake_work)
 
 
+def test_resume_adds_routes_and_drives_only_theirs(tmp_path):
+    spec = _spec(tmp_path)
+    first = run_suite(replace(spec, suite=spec.suite.subset(["r1", "r3"])), work_fn=fake_work)
+    ran = []
+    outcome = run_suite(replace(spec, resume=True),
+                        on_result=lambda task, result: ran.append(task.route.route_id),
+                        work_fn=fake_work)
+    assert outcome.kept == 4 and sorted(set(ran)) == ["r0", "r2"] and len(ran) == 4
+    assert [(r.route_id, r.repetition) for r in outcome.results] == [
+        (f"r{i}", k) for i in range(4) for k in range(2)]
+    assert {r.route_id: r for r in outcome.results}["r3"] == first.results[-1]
+    assert json.loads((tmp_path / "ib-eval.json").read_text())["route_ids"] == [
+        "r0", "r1", "r2", "r3"]
+    assert read_run(tmp_path)[1].total_routes == 8
+
+
+def test_resume_never_drops_or_changes_a_route(tmp_path):
+    spec = _spec(tmp_path)
+    run_suite(replace(spec, suite=spec.suite.subset(["r0", "r1", "r2"])), work_fn=fake_work)
+    with pytest.raises(ResumeError, match=r"route_ids, routes_sha256 \(a resume may add"):
+        run_suite(replace(spec, suite=spec.suite.subset(["r0", "r1"]), resume=True),
+                  work_fn=fake_work)
+    routes = list(spec.suite.routes)
+    routes[1] = replace(routes[1], seed=11)  # a kept route changed since its records
+    changed = replace(spec.suite, routes=tuple(routes))
+    with pytest.raises(ResumeError, match="routes_sha256"):
+        run_suite(replace(spec, suite=changed, resume=True), work_fn=fake_work)
+    assert len(_records(tmp_path)) == 6  # the refused resumes touched nothing
+
+
 DRIVER = """
 import sys, time
 sys.path.insert(0, {tests!r})
