@@ -25,6 +25,7 @@ from metrics.io import LeaderboardFormatError, read_run, write_run
 from metrics.io.atomic import atomic_write_text
 from metrics.records import RouteResult
 from routes.load import Suite
+from routes.spec import RouteSpec
 
 
 class ResumeError(ValueError):
@@ -97,7 +98,7 @@ def run_identity(spec: RunSpec) -> dict[str, Any]:
             "seed_offset": e.seed_offset, "step_timeout_s": e.step_timeout_s}
 
 
-def _routes_sha256(routes) -> str:
+def _routes_sha256(routes: tuple[RouteSpec, ...] | list[RouteSpec]) -> str:
     """The hash of route specs, in the order given (suite order)."""
     text = json.dumps([dataclasses.asdict(r) for r in routes], sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -200,9 +201,15 @@ def _resumed(spec: RunSpec, tasks: list[EpisodeTask],
     ours = (spec.agent_name, spec.suite.name, spec.profile, spec.repetitions,
             spec.total // spec.repetitions)
     names = ("agent", "suite", "profile", "repetitions", "routes")
-    bad = [(n, a, b) for n, a, b in zip(names, theirs, ours)
-           if (_fewer_repetitions(a, b) if n == "repetitions" else
-               a > b if n == "routes" and adds_routes else a != b)]
+
+    def refused(name: str, a: Any, b: Any) -> bool:
+        if name == "repetitions":
+            return _fewer_repetitions(a, b)
+        if name == "routes" and adds_routes:
+            return a > b  # the identity allowed adding routes, never fewer
+        return a != b
+
+    bad = [(n, a, b) for n, a, b in zip(names, theirs, ours) if refused(n, a, b)]
     if bad:
         diff = "; ".join(f"{n} {a!r} there, {b!r} now" for n, a, b in bad)
         raise ResumeError(f"--resume: {where} holds another run ({diff}); use another --out "
