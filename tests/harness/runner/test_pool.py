@@ -145,6 +145,29 @@ def test_the_thread_cap_changes_no_record_of_the_shipped_sensor_agent():
     assert records[0] == records[1]
 
 
+def test_ray_backend_gives_the_records_of_the_process_pool():
+    """``--backend ray`` on a local Ray: the expert on two smoke routes for 5 game s each, the
+    same records as the process pool's (only wall times may differ)."""
+    pytest.importorskip("ray")
+    import dataclasses
+
+    from routes import load_suite
+
+    tasks = [EpisodeTask(i, 0, r) for i, r in enumerate(load_suite("smoke").routes[:2])]
+    config = EpisodeConfig(agent="expert", profile="lb1", max_game_s=5.0)
+    runs = []
+    for backend in (Backend.PROCESS, Backend.RAY):
+        got: dict[tuple[int, int], RouteResult] = {}
+        run_tasks(tasks, config, PoolConfig(workers=2, backend=backend),
+                  lambda t, r, got=got: got.__setitem__(t.key, r))
+        runs.append({k: dataclasses.replace(r, duration_system_s=0.0, extras={
+            e: v for e, v in r.extras.items() if not e.startswith("wall_")})
+            for k, r in got.items()})
+    assert sorted(runs[1]) == [(0, 0), (1, 0)]
+    assert all(r.duration_game_s == pytest.approx(5.0, abs=0.1) for r in runs[1].values())
+    assert runs[0] == runs[1]
+
+
 def test_pool_config_rejects_zero_workers():
     with pytest.raises(ValueError):
         PoolConfig(workers=0)
