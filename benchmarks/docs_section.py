@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 
@@ -19,3 +20,18 @@ def write_section(path: Path, begin: str, end: str, heading: str, body: str) -> 
     tmp = path.with_suffix(path.suffix + ".tmp")
     tmp.write_text(text, encoding="utf-8")
     tmp.replace(path)
+
+
+def command_line(script: str, argv: list[str] | None) -> str:
+    """The command that ran ``benchmarks/<script>``, backquoted for the docs (``argv`` None:
+    this process's own arguments)."""
+    given = sys.argv[1:] if argv is None else argv
+    return "`" + " ".join([f".venv/bin/python benchmarks/{script}", *given]) + "`"
+
+
+def publish(body: str, path: Path, begin: str, end: str, heading: str, write: bool) -> None:
+    """Print ``body``, and with ``write`` put it in its section of ``path``
+    (:func:`write_section`)."""
+    print(body)
+    if write:
+        write_section(path, begin, end, heading, body)

@@ -32,7 +32,7 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from docs_section import write_section  # noqa: E402
+from docs_section import command_line, publish  # noqa: E402
 from sensors import dense_world  # noqa: E402
 
 from agents.interactionnet.config import CPU  # noqa: E402
@@ -113,8 +113,7 @@ def main(argv: list[str] | None = None) -> int:
             diff[s].append(float(np.mean([np.abs(a - b).mean() for a, b in zip(v, base)])))
     base_cam = statistics.median(ms[args.camera_sizes[0]])
     base_lidar = statistics.median(ms[args.lidar_rates[0]])
-    given = sys.argv[1:] if argv is None else argv
-    cmd = "`" + " ".join([".venv/bin/python benchmarks/sensor_resolution.py", *given]) + "`"
+    cmd = command_line("sensor_resolution.py", argv)
     lines = [
         f"Command: {cmd} (town05, {args.rounds} rounds, one core, medians; machine load "
         f"average {os.getloadavg()[0]:.1f} on 2 cores during the run).",
@@ -132,9 +131,7 @@ def main(argv: list[str] | None = None) -> int:
           for r in args.lidar_rates],
     ]
     body = "\n".join(lines)
-    print(body)
-    if not args.no_write:
-        write_section(args.out, BEGIN, END, "Sensor resolution", body)
+    publish(body, args.out, BEGIN, END, "Sensor resolution", not args.no_write)
     return 0
 
 

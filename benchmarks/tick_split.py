@@ -37,7 +37,7 @@ from pathlib import Path  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from docs_section import write_section  # noqa: E402
+from docs_section import command_line, publish  # noqa: E402
 
 from harness.runner.episode import EpisodeConfig, EpisodeTask, run_episode  # noqa: E402
 from routes import load_suite  # noqa: E402
@@ -193,8 +193,7 @@ def main(argv: list[str] | None = None) -> int:
             runs[k].append(rows)
             notes[names[k]] = f"`{names[k]}` {res.duration_game_s:.1f} game s, {res.status.value}"
     splits = [median_rows(r) for r in runs]
-    given = sys.argv[1:] if argv is None else argv
-    cmd = "`" + " ".join([".venv/bin/python benchmarks/tick_split.py", *given]) + "`"
+    cmd = command_line("tick_split.py", argv)
     lines = [
         f"Command: {cmd} ({args.suite} route {route.route_id}, {route.town}, agent "
         f"`{args.agent}`, {args.rounds} record(s) per config driven in turn on one core, the "
@@ -204,9 +203,7 @@ def main(argv: list[str] | None = None) -> int:
         *table(names, splits),
     ]
     body = "\n".join(lines)
-    print(body)
-    if not args.no_write:
-        write_section(args.out, BEGIN, END, "Closed-loop tick split", body)
+    publish(body, args.out, BEGIN, END, "Closed-loop tick split", not args.no_write)
     return 0
 
 

@@ -27,7 +27,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from docs_section import write_section  # noqa: E402
+from docs_section import command_line, publish  # noqa: E402
 
 from harness.runner.episode import EpisodeConfig, EpisodeTask  # noqa: E402
 from harness.runner.pool import PoolConfig, run_tasks  # noqa: E402
@@ -114,8 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     same = all([comparable(r) for r in a.records] == [comparable(r) for r in b.records]
                for a, b in zip(rounds[0], rounds[1]))
     statuses = sorted({r.status.value for runs in rounds for x in runs for r in x.records})
-    given = sys.argv[1:] if argv is None else argv
-    cmd = "`" + " ".join([".venv/bin/python benchmarks/worker_threads.py", *given]) + "`"
+    cmd = command_line("worker_threads.py", argv)
     lines = [
         f"Command: {cmd} ({args.suite} routes {', '.join(routes[i].route_id for i in args.routes)}"
         f", agent `{args.agent}`, {args.workers} worker(s), {args.rounds} round(s) of each "
@@ -126,9 +125,7 @@ def main(argv: list[str] | None = None) -> int:
         *table(rounds),
     ]
     body = "\n".join(lines)
-    print(body)
-    if not args.no_write:
-        write_section(args.out, BEGIN, END, "Worker thread pools", body)
+    publish(body, args.out, BEGIN, END, "Worker thread pools", not args.no_write)
     return 0 if same else 1
 
 

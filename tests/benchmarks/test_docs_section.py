@@ -32,3 +32,9 @@ def test_creates_a_missing_file(tmp_path):
     out = tmp_path / "new.md"
     docs_section.write_section(out, B, E, "X", "body")
     assert out.read_text() == f"## X\n{B}\nbody\n{E}\n"
+
+
+def test_command_line_quotes_the_script_and_its_arguments():
+    line = docs_section.command_line("x.py", ["--a", "1"])
+    assert line == "`.venv/bin/python benchmarks/x.py --a 1`"
+    assert docs_section.command_line("x.py", []) == "`.venv/bin/python benchmarks/x.py`"
