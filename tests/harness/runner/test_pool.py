@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 
@@ -55,6 +56,12 @@ def _hang(task, config, report) -> RouteResult:
     if task.index == 0:
         time.sleep(60)
     return _ok(task, config, report)
+
+
+def _strip_wall(r: RouteResult) -> RouteResult:
+    """The record without its wall times (the only fields that may differ between runs)."""
+    extras = {k: v for k, v in r.extras.items() if not k.startswith("wall_")}
+    return dataclasses.replace(r, duration_system_s=0.0, extras=extras)
 
 
 TWO = PoolConfig(workers=2)
@@ -127,8 +134,6 @@ def test_workers_cap_native_threads_at_one_by_default():
 def test_the_thread_cap_changes_no_record_of_the_shipped_sensor_agent():
     """InteractionNet (torch, numpy, OpenCV) on smoke route 0 for 7 game s in a worker with
     the libraries' default pools and in one capped at 1 thread: the same record."""
-    import dataclasses
-
     from routes import load_suite
 
     task = EpisodeTask(0, 0, load_suite("smoke").routes[0])
@@ -137,8 +142,7 @@ def test_the_thread_cap_changes_no_record_of_the_shipped_sensor_agent():
     for threads in (None, 1):
         run_tasks([task], config, PoolConfig(workers=1, native_threads=threads),
                   lambda _t, r: got.append(r))
-    records = [dataclasses.replace(r, duration_system_s=0.0, extras={
-        k: v for k, v in r.extras.items() if not k.startswith("wall_")}) for r in got]
+    records = [_strip_wall(r) for r in got]
     assert len(records) == 2
     assert records[0].duration_game_s == pytest.approx(7.0, abs=0.1)
     assert records[0].extras["summary"]["n_predictions"] > 0
@@ -149,8 +153,6 @@ def test_ray_backend_gives_the_records_of_the_process_pool():
     """``--backend ray`` on a local Ray: the expert on two smoke routes for 5 game s each, the
     same records as the process pool's (only wall times may differ)."""
     pytest.importorskip("ray")
-    import dataclasses
-
     from routes import load_suite
 
     tasks = [EpisodeTask(i, 0, r) for i, r in enumerate(load_suite("smoke").routes[:2])]
@@ -160,9 +162,7 @@ def test_ray_backend_gives_the_records_of_the_process_pool():
         got: dict[tuple[int, int], RouteResult] = {}
         run_tasks(tasks, config, PoolConfig(workers=2, backend=backend),
                   lambda t, r, got=got: got.__setitem__(t.key, r))
-        runs.append({k: dataclasses.replace(r, duration_system_s=0.0, extras={
-            e: v for e, v in r.extras.items() if not e.startswith("wall_")})
-            for k, r in got.items()})
+        runs.append({k: _strip_wall(r) for k, r in got.items()})
     assert sorted(runs[1]) == [(0, 0), (1, 0)]
     assert all(r.duration_game_s == pytest.approx(5.0, abs=0.1) for r in runs[1].values())
     assert runs[0] == runs[1]
