@@ -35,3 +35,15 @@ def publish(body: str, path: Path, begin: str, end: str, heading: str, write: bo
     print(body)
     if write:
         write_section(path, begin, end, heading, body)
+
+
+CRASHED = "Failed - Simulation crashed"
+
+
+def record_end(status: str, game_s: float, cut_s: float) -> str:
+    """How a record driven up to a benchmark's cut ended, for the docs: a record still running at
+    ``cut_s`` ends as ``Failed - Simulation crashed`` (the runner's safety stop,
+    ``EpisodeConfig.max_game_s``), which reads as a fault, so it is named as the cut."""
+    if status == CRASHED and game_s >= cut_s - 1e-6:
+        return f"cut at {cut_s:g} game s"
+    return status

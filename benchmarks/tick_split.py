@@ -11,8 +11,8 @@ and taken off after it, so unlike ``benchmarks/profile_route.py`` (cProfile) the
 the code costs. Prints ms of wall time per game second for each part, one column per config,
 against the 60-minute goal's budget (docs/performance.md: 87 ms per game second per worker),
 and writes the table between its markers (``--no-write`` to skip). One core (OMP/MKL threads
-1), as each ``ib-eval`` worker runs. A route still running at ``--game-s`` ends as ``Failed -
-Simulation crashed``: that is the safety stop at the cut, not a fault.
+1), as each ``ib-eval`` worker runs. A route still running at ``--game-s`` ends by the
+runner's safety stop, which the printed note names as the cut, not as a crash.
 
     .venv/bin/python benchmarks/tick_split.py --suite longest6-like --route 0 --game-s 60 \
         --agent-configs default agents/interactionnet/configs/model-5hz.json
@@ -37,7 +37,7 @@ from pathlib import Path  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from docs_section import command_line, publish  # noqa: E402
+from docs_section import command_line, publish, record_end  # noqa: E402
 
 from harness.runner.episode import EpisodeConfig, EpisodeTask, run_episode  # noqa: E402
 from routes import load_suite  # noqa: E402
@@ -191,7 +191,8 @@ def main(argv: list[str] | None = None) -> int:
             rows, res = drive(route, args.agent, None if conf == "default" else conf,
                               args.game_s)
             runs[k].append(rows)
-            notes[names[k]] = f"`{names[k]}` {res.duration_game_s:.1f} game s, {res.status.value}"
+            end = record_end(res.status.value, res.duration_game_s, args.game_s)
+            notes[names[k]] = f"`{names[k]}` {res.duration_game_s:.1f} game s, {end}"
     splits = [median_rows(r) for r in runs]
     cmd = command_line("tick_split.py", argv)
     lines = [

@@ -7,8 +7,8 @@ variants in turn and their order reversed every other round (A B, B A, ...), so 
 machine's drift hits both alike. Prints, per variant, the median over rounds of the pool's
 wall time (forking, set-up and driving), the records' own system time per game second, and
 the game seconds played per wall second; and whether the two variants' records are the same
-(they must be: the cap changes no result). A record still running at ``--game-s`` ends as
-``Failed - Simulation crashed``: that is the safety stop at the cut, not a fault. Writes the
+(they must be: the cap changes no result). A record still running at ``--game-s`` ends by the
+runner's safety stop, which the printed note names as the cut, not as a crash. Writes the
 table between its markers in docs/performance.md (``--no-write`` to skip).
 
     .venv/bin/python benchmarks/worker_threads.py --suite longest6-like --routes 0 1 \\
@@ -27,7 +27,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from docs_section import command_line, publish  # noqa: E402
+from docs_section import command_line, publish, record_end  # noqa: E402
 
 from harness.runner.episode import EpisodeConfig, EpisodeTask  # noqa: E402
 from harness.runner.pool import PoolConfig, run_tasks  # noqa: E402
@@ -113,7 +113,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"{r.game_s:.1f} game s", flush=True)
     same = all([comparable(r) for r in a.records] == [comparable(r) for r in b.records]
                for a, b in zip(rounds[0], rounds[1]))
-    statuses = sorted({r.status.value for runs in rounds for x in runs for r in x.records})
+    statuses = sorted({record_end(r.status.value, r.duration_game_s, args.game_s)
+                       for runs in rounds for x in runs for r in x.records})
     cmd = command_line("worker_threads.py", argv)
     lines = [
         f"Command: {cmd} ({args.suite} routes {', '.join(routes[i].route_id for i in args.routes)}"

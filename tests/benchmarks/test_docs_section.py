@@ -38,3 +38,14 @@ def test_command_line_quotes_the_script_and_its_arguments():
     line = docs_section.command_line("x.py", ["--a", "1"])
     assert line == "`.venv/bin/python benchmarks/x.py --a 1`"
     assert docs_section.command_line("x.py", []) == "`.venv/bin/python benchmarks/x.py`"
+
+
+def test_record_end_names_the_cut_and_keeps_real_ends():
+    from metrics.records import RouteStatus
+
+    crashed = docs_section.CRASHED
+    assert crashed == RouteStatus.SIMULATION_CRASHED.value
+    assert docs_section.record_end(crashed, 60.0, 60.0) == "cut at 60 game s"
+    assert docs_section.record_end(crashed, 12.5, 60.0) == crashed  # a crash before the cut
+    blocked = "Failed - Agent got blocked"
+    assert docs_section.record_end(blocked, 60.0, 60.0) == blocked
