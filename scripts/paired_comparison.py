@@ -33,6 +33,10 @@ need another ``--out``). They must hold the same agent, suite and profile and no
 twice, and where both ``ib-eval.json`` files hold them, the same seed offset, step timeout
 and ``--agent-config`` bytes (``agent_config_sha256``; a run written before that hash names
 only the config's path, and then the same config is the caller's word).
+
+``--with RUN_DIR`` adds a run directory kept elsewhere, named by its folder: an agent option
+driven on a scored suite (``results/options/...``) against that suite's rows of
+``results/matrix``.
 """
 
 from __future__ import annotations
@@ -124,6 +128,11 @@ def repetition_spread(values: dict[tuple[str, int], float]) -> tuple[int, float]
     return len(d), sample_std(d)
 
 
+def _std_of(n: int, std: float) -> str:
+    """``std (n)``, or ``- (n)`` where fewer than 2 differences give no standard deviation."""
+    return f"{std:.2f} ({n})" if n > 1 else f"- ({n})"
+
+
 class JoinError(ValueError):
     """``--join`` named run directories that cannot be read as one agent."""
 
@@ -201,9 +210,20 @@ def main(argv: list[str] | None = None) -> int:
                    help="also print the spread of the differences and between repetitions")
     p.add_argument("--join", action="append", default=[], metavar="A,B",
                    help="read these run directories as one agent named A+B (repeatable)")
+    p.add_argument("--with", dest="extra", action="append", default=[], type=Path,
+                   metavar="RUN_DIR", help="also compare this run directory from elsewhere "
+                   "(e.g. results/options/...), named by its folder (repeatable)")
     args = p.parse_args(argv)
     runs = {d.name: [d] for d in sorted(args.suite_dir.iterdir())
             if (d / "results.json").is_file()} if args.suite_dir.is_dir() else {}
+    for d in args.extra:
+        if not (d / "results.json").is_file() or d.name in runs:
+            why = "has no results.json" if d.name not in runs else \
+                f"has the name of a run directory of {args.suite_dir}"
+            print(f"paired_comparison: --with {d} {why}; pass another run directory",
+                  file=sys.stderr)
+            return 2
+        runs[d.name] = [d]
     for group in args.join:
         names = [n for n in group.split(",") if n]
         missing = [n for n in names if n not in runs]
@@ -254,7 +274,7 @@ def _compare(args: argparse.Namespace, runs: dict[str, list[Path]]) -> int:
             nb, sb = repetition_spread(base)
             no, so = repetition_spread(other)
             print(f"    std of the differences {spread(base, other):.2f}; between "
-                  f"repetitions: {args.base} {sb:.2f} ({nb}), {name} {so:.2f} ({no})")
+                  f"repetitions: {args.base} {_std_of(nb, sb)}, {name} {_std_of(no, so)}")
     return 0
 
 

@@ -132,9 +132,9 @@ def test_cli_spread_row(tmp_path, capsys):
     assert pc.main([str(tmp_path), "--base", "a", "--metric", "rc", "--spread"]) == 0
     last = capsys.readouterr().out.splitlines()[-1]
     # diffs +50, -10, 0, mean 40/3: std sqrt((36.67^2 + 23.33^2 + 13.33^2) / 2) = 32.15
-    # a's repetitions: -10 and +20, std 21.21; b's: -70 alone, std NaN
+    # a's repetitions: -10 and +20, std 21.21; b's: -70 alone, no std (printed "-")
     assert "std of the differences 32.15" in last
-    assert "a 21.21 (2)" in last and "b nan (1)" in last
+    assert "a 21.21 (2)" in last and "b - (1)" in last and "nan" not in last
 
 
 def test_join_reads_pieces_as_one_agent(tmp_path, capsys):
@@ -185,3 +185,19 @@ def test_join_refuses_pieces_run_with_other_options(tmp_path, capsys):
     (tmp_path / "b2" / "ib-eval.json").write_text(json.dumps({"seed_offset": 0}))
     assert pc.main([str(tmp_path), "--base", "a", "--join", "b,b2"]) == 0
     assert pc.main([str(tmp_path), "--base", "a", "--join", "b,b"]) == 2
+
+
+def test_with_adds_a_run_directory_from_elsewhere(tmp_path, capsys):
+    _run(tmp_path / "suite" / "a", "a", {("0", 0): 50.0, ("0", 1): 40.0})
+    _run(tmp_path / "options" / "opt", "a", {("0", 0): 70.0})  # repetition 0 only
+    assert pc.main([str(tmp_path / "suite"), "--base", "a", "--metric", "rc",
+                    "--with", str(tmp_path / "options" / "opt")]) == 0
+    row = capsys.readouterr().out.splitlines()[-1].split()
+    assert row[:5] == ["opt", "1", "50.00", "70.00", "+20.00"] and row[-1] == "1/0/0"
+    assert pc.main([str(tmp_path / "suite"), "--base", "a",
+                    "--with", str(tmp_path / "options")]) == 2
+    assert "has no results.json" in capsys.readouterr().err
+    _run(tmp_path / "other" / "a", "a", {("0", 0): 1.0})
+    assert pc.main([str(tmp_path / "suite"), "--base", "a",
+                    "--with", str(tmp_path / "other" / "a")]) == 2
+    assert "has the name of a run directory" in capsys.readouterr().err
