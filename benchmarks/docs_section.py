@@ -1,9 +1,11 @@
-"""One helper of the benchmarks: rewrite a docs file's section between its markers."""
+"""Helpers of the benchmarks: the command line, the docs section between markers, a record's end."""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
+
+from metrics.records import RouteStatus
 
 
 def write_section(path: Path, begin: str, end: str, heading: str, body: str) -> None:
@@ -37,13 +39,11 @@ def publish(body: str, path: Path, begin: str, end: str, heading: str, write: bo
         write_section(path, begin, end, heading, body)
 
 
-CRASHED = "Failed - Simulation crashed"
 
-
-def record_end(status: str, game_s: float, cut_s: float) -> str:
+def record_end(status: RouteStatus, game_s: float, cut_s: float) -> str:
     """How a record driven up to a benchmark's cut ended, for the docs: a record still running at
     ``cut_s`` ends as ``Failed - Simulation crashed`` (the runner's safety stop,
     ``EpisodeConfig.max_game_s``), which reads as a fault, so it is named as the cut."""
-    if status == CRASHED and game_s >= cut_s - 1e-6:
+    if status is RouteStatus.SIMULATION_CRASHED and game_s >= cut_s - 1e-6:
         return f"cut at {cut_s:g} game s"
-    return status
+    return status.value

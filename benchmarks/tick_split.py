@@ -191,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
             rows, res = drive(route, args.agent, None if conf == "default" else conf,
                               args.game_s)
             runs[k].append(rows)
-            end = record_end(res.status.value, res.duration_game_s, args.game_s)
+            end = record_end(res.status, res.duration_game_s, args.game_s)
             notes[names[k]] = f"`{names[k]}` {res.duration_game_s:.1f} game s, {end}"
     splits = [median_rows(r) for r in runs]
     cmd = command_line("tick_split.py", argv)

@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{r.game_s:.1f} game s", flush=True)
     same = all([comparable(r) for r in a.records] == [comparable(r) for r in b.records]
                for a, b in zip(rounds[0], rounds[1]))
-    statuses = sorted({record_end(r.status.value, r.duration_game_s, args.game_s)
+    statuses = sorted({record_end(r.status, r.duration_game_s, args.game_s)
                        for runs in rounds for x in runs for r in x.records})
     cmd = command_line("worker_threads.py", argv)
     lines = [

@@ -3,6 +3,8 @@
 import importlib.util
 import pathlib
 
+from metrics.records import RouteStatus
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location("docs_section",
                                                ROOT / "benchmarks" / "docs_section.py")
@@ -41,11 +43,8 @@ def test_command_line_quotes_the_script_and_its_arguments():
 
 
 def test_record_end_names_the_cut_and_keeps_real_ends():
-    from metrics.records import RouteStatus
-
-    crashed = docs_section.CRASHED
-    assert crashed == RouteStatus.SIMULATION_CRASHED.value
+    crashed = RouteStatus.SIMULATION_CRASHED
     assert docs_section.record_end(crashed, 60.0, 60.0) == "cut at 60 game s"
-    assert docs_section.record_end(crashed, 12.5, 60.0) == crashed  # a crash before the cut
-    blocked = "Failed - Agent got blocked"
-    assert docs_section.record_end(blocked, 60.0, 60.0) == blocked
+    assert docs_section.record_end(crashed, 12.5, 60.0) == crashed.value  # before the cut
+    blocked = RouteStatus.AGENT_BLOCKED
+    assert docs_section.record_end(blocked, 60.0, 60.0) == blocked.value
