@@ -39,7 +39,6 @@ def publish(body: str, path: Path, begin: str, end: str, heading: str, write: bo
         write_section(path, begin, end, heading, body)
 
 
-
 def record_end(status: RouteStatus, game_s: float, cut_s: float) -> str:
     """How a record driven up to a benchmark's cut ended, for the docs: a record still running at
     ``cut_s`` ends as ``Failed - Simulation crashed`` (the runner's safety stop,
