@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agents.controllers import PIDController
+from agents.forecast import boxes, boxes_overlap
 from harness.world.control import VehicleControl
 
 from .config import DetClass
@@ -97,30 +98,10 @@ def _headings(path: np.ndarray, yaw0: np.ndarray, min_step: float) -> np.ndarray
     return np.take_along_axis(src, last + 1, axis=1)  # (N, T)
 
 
-def boxes_overlap(
-    ca: np.ndarray, yaw_a: np.ndarray, size_a: np.ndarray,
-    cb: np.ndarray, yaw_b: np.ndarray, size_b: np.ndarray,
-) -> np.ndarray:  # fmt: skip
-    """Separating-axis test of oriented rectangles, broadcast over leading dims.
-
-    ``c*`` (..., 2) centres, ``yaw*`` (...) headings, ``size*`` (..., 2) length, width.
-    Returns (...) bool, True where the rectangles intersect.
-    """
-
-    def axes(yaw: np.ndarray) -> np.ndarray:  # (..., 2, 2): forward and lateral unit axes
-        c, s = np.cos(yaw), np.sin(yaw)
-        return np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)
-
-    ax_a, ax_b = axes(yaw_a), axes(yaw_b)
-    half_a, half_b = size_a / 2, size_b / 2
-    delta = cb - ca  # (..., 2)
-    separated = np.zeros(np.broadcast(delta[..., 0], yaw_a, yaw_b).shape, dtype=bool)
-    for axis in (ax_a[..., 0, :], ax_a[..., 1, :], ax_b[..., 0, :], ax_b[..., 1, :]):
-        dist = np.abs(np.sum(delta * axis, -1))
-        ra = np.sum(half_a * np.abs(np.einsum("...kj,...j->...k", ax_a, axis)), -1)
-        rb = np.sum(half_b * np.abs(np.einsum("...kj,...j->...k", ax_b, axis)), -1)
-        separated |= dist > ra + rb
-    return ~separated
+def _boxes(centre: np.ndarray, yaw: np.ndarray, size: np.ndarray) -> np.ndarray:
+    """Centres (..., 2), headings (...) and (length, width) sizes (..., 2), broadcast over the
+    leading dims -> (..., 5) boxes of :func:`agents.forecast.boxes_overlap`, m and rad."""
+    return boxes(centre[..., 0], centre[..., 1], yaw, size[..., 0], size[..., 1])
 
 
 def menger_curvature(path: np.ndarray) -> np.ndarray:
@@ -229,7 +210,8 @@ class CollisionAwareController:
             ego_size = np.asarray(cfg.ego_size, dtype=float) + 2 * margin  # (N, 1, 2)
             other_size = inp.others_size[:, None, :] + 2 * margin
             hit = boxes_overlap(
-                inp.plan[None], ego_yaw, ego_size, inp.others_future, other_yaw, other_size
+                _boxes(inp.plan[None], ego_yaw, ego_size),  # (N, T, 5)
+                _boxes(inp.others_future, other_yaw, other_size),  # (N, T, 5)
             )  # (N, T)
         hit &= (inp.others_pose[:, 0] >= -cfg.behind_skip)[:, None]
         hit[:, cfg.collision_steps :] = False
@@ -247,14 +229,9 @@ class CollisionAwareController:
         path = np.concatenate([np.zeros((1, 2)), inp.plan], axis=0)[None]  # (1, T+1, 2)
         ego_yaw = _headings(path, np.zeros(1), cfg.min_step)  # (1, T)
         ped = inp.pedestrians[:, None, :]  # (M, 1, 5)
-        hit = boxes_overlap(
-            inp.plan[None],
-            ego_yaw,
-            np.asarray(cfg.ego_size, dtype=float),
-            ped[..., :2],
-            ped[..., 2],
-            ped[..., 3:5] + 2 * cfg.margin_pedestrian,
-        )  # (M, T)
+        grown = _boxes(ped[..., :2], ped[..., 2], ped[..., 3:5] + 2 * cfg.margin_pedestrian)
+        ego = _boxes(inp.plan[None], ego_yaw, np.asarray(cfg.ego_size, dtype=float))  # (1, T, 5)
+        hit = boxes_overlap(ego, grown)  # (M, T)
         steps = np.flatnonzero(hit.any(axis=0))
         return int(steps[0]) if len(steps) else -1
 

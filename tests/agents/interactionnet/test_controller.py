@@ -9,14 +9,15 @@ import numpy as np
 import pytest
 import torch
 
+from agents.forecast import boxes_overlap
 from agents.interactionnet import InteractionNet
 from agents.interactionnet.controller import (
     CollisionAwareController,
     ControllerConfig,
     PlanForControl,
     StopReason,
+    _boxes,
     _headings,
-    boxes_overlap,
     menger_curvature,
 )
 from agents.interactionnet.synthetic import synthetic_batch
@@ -43,21 +44,19 @@ def _plan(others_future=(), poses=(), stop=0.0, plan=None):
     )
 
 
-def test_boxes_overlap_analytic():
-    c0, yaw0, size = np.zeros(2), np.array(0.0), np.array([4.0, 2.0])
-    assert boxes_overlap(c0, yaw0, size, np.array([3.9, 0.0]), yaw0, size)  # touching ends
-    assert not boxes_overlap(c0, yaw0, size, np.array([4.1, 0.0]), yaw0, size)
-    assert not boxes_overlap(c0, yaw0, size, np.array([0.0, 2.1]), yaw0, size)
-    # Rotated 90 deg: the other box is 2 long along x now, so 3.1 m apart is clear, 2.9 not.
-    rot = np.array(math.pi / 2)
-    assert boxes_overlap(c0, yaw0, size, np.array([2.9, 0.0]), rot, size)
-    assert not boxes_overlap(c0, yaw0, size, np.array([3.1, 0.0]), rot, size)
-    # Diagonal: a 45 deg box whose corner reaches 1.414 m from its centre.
-    diag = np.array(math.pi / 4)
-    sq = np.array([2.0, 2.0])
-    assert boxes_overlap(c0, yaw0, sq, np.array([2.3, 0.0]), diag, sq)
-    assert not boxes_overlap(c0, yaw0, sq, np.array([2.5, 0.0]), diag, sq)
-
+def test_boxes_packs_and_broadcasts_for_the_shared_box_test():
+    # (1, T, 2) centres, (1, T) headings and (N, 1, 2) sizes -> (N, T, 5) boxes.
+    centre = np.stack([np.arange(3.0), np.zeros(3)], -1)[None]  # (1, 3, 2)
+    yaw = np.full((1, 3), math.pi / 2)
+    size = np.array([[[4.0, 2.0]], [[6.0, 3.0]]])  # (2, 1, 2)
+    b = _boxes(centre, yaw, size)
+    assert b.shape == (2, 3, 5)
+    np.testing.assert_array_equal(b[1, 2], [2.0, 0.0, math.pi / 2, 6.0, 3.0])
+    # Rotated 90 deg, the 4 x 2 box spans 1 m either side along x: 3.1 m from an
+    # axis-aligned 4 x 2 box is clear, 2.9 m is not.
+    other = _boxes(np.array([[2.9, 0.0], [3.1, 0.0]]), np.zeros(2), np.array([4.0, 2.0]))
+    hit = boxes_overlap(_boxes(np.zeros(2), np.array(math.pi / 2), np.array([4.0, 2.0])), other)
+    assert hit.tolist() == [True, False]
 
 def test_crossing_prediction_forces_a_stop():
     # A vehicle 20 m ahead, 20 m to the left, driving right across the ego's path at 8 m/s:
