@@ -17,7 +17,8 @@ Tracebacks and messages go to ``<log_dir>/<route_id>_rep<k>.log``; the failure m
 also kept in ``extras["failure"]``. The per-tick samples (:mod:`harness.runner.samples`)
 are summarised by :func:`metrics.extras.compact_result` before the record leaves the
 worker. Wall-clock values are ``duration_system_s`` and ``extras["wall_agent_step_s"]``
-(mean / max ``run_step`` time, s); everything else is a function of route, seed and agent.
+(mean / max ``run_step`` time, s); the rest is a function of route, seed, agent and the CPU
+kernels that ``extras["kernels"]`` names (:mod:`harness.runner.kernels`).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.api import AutonomousAgent, Track, validate_predictions
+from harness.runner.kernels import kernel_fingerprint
 from harness.runner.plan import polyline_length
 from harness.runner.samples import Samples
 from harness.runner.watchdog import StepTimeout, Watchdog
@@ -372,6 +374,7 @@ class _Episode:
         extras["wall_agent_step_s"] = {
             "mean": self.watchdog.total_s / max(self.watchdog.calls, 1),
             "max": self.watchdog.max_s, "calls": self.watchdog.calls}
+        extras["kernels"] = kernel_fingerprint()
         if message:
             extras["failure"] = message.splitlines()[0]
         return compact_result(RouteResult(

@@ -6,7 +6,9 @@ import dataclasses
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+import torch
 
 from harness.runner.episode import EpisodeConfig, EpisodeTask, run_episode
 from metrics.records import RouteStatus
@@ -39,6 +41,7 @@ def test_straight_agent_completes_the_straight_route(straight_route, tmp_path):
     summary = r.extras["summary"]
     assert summary["mean_speed_mps"] > 3.0
     assert r.extras["wall_agent_step_s"]["calls"] == round(r.duration_game_s / 0.05)
+    assert r.extras["kernels"]["numpy"] == np.__version__  # what drove the floats
     assert not (tmp_path / "0_rep0.log").exists(), "no log for a clean record"
 
 
@@ -64,6 +67,7 @@ def test_same_seed_same_record_for_the_shipped_sensor_agent(straight_route):
     assert a.duration_game_s == pytest.approx(7.0, abs=0.1)
     assert a.extras["summary"]["n_predictions"] > 0  # predictions scored against 5 s of truth
     assert a.extras["summary"]["mean_speed_mps"] > 0.1  # it moved
+    assert a.extras["kernels"]["torch_cpu"] == torch.backends.cpu.get_cpu_capability()
     assert _strip_wall(a) == _strip_wall(b)
 
 
