@@ -37,6 +37,12 @@ only the config's path, and then the same config is the caller's word).
 ``--with RUN_DIR`` adds a run directory kept elsewhere, named by its folder: an agent option
 driven on a scored suite (``results/options/...``) against that suite's rows of
 ``results/matrix``.
+
+Records name the CPU kernels that drove them (``extras["kernels"]``,
+``harness.runner.kernels``). Under an agent's row a ``kernels:`` line counts the pairs not
+known to share them, where either side names its kernels: a sensor agent's pair driven on
+other kernels can differ by the machine alone (docs/results.md, "Determinism"). Records
+written before the field name none, and two such sides print no line.
 """
 
 from __future__ import annotations
@@ -159,6 +165,44 @@ def scores(run_dirs: list[Path], metric: str) -> dict[tuple[str, int], float]:
     return out
 
 
+def kernels(run_dirs: list[Path]) -> dict[tuple[str, int], str]:
+    """(route id, repetition) -> a short name of the record's CPU kernels, '' where the
+    record names none (written before ``extras["kernels"]``)."""
+    from metrics.io import read_run
+
+    def name(fp) -> str:
+        if not isinstance(fp, dict):
+            return ""
+        torch = f", torch {fp['torch']} {fp['torch_cpu']}" if "torch_cpu" in fp else ""
+        env = "".join(f", {k}={v}" for k, v in sorted(fp.get("env", {}).items()))
+        return f"{fp.get('cpu') or fp.get('machine', '?')}, numpy {fp.get('numpy')}{torch}{env}"
+
+    return {(r.route_id, r.repetition): name(r.extras.get("kernels"))
+            for d in run_dirs for r in read_run(d)[0]}
+
+
+def kernel_note(base: dict[tuple[str, int], str], other: dict[tuple[str, int], str]
+                ) -> str | None:
+    """The ``kernels:`` line for the shared pairs, or None when every pair names the same
+    kernels on both sides or neither side names any."""
+    keys = sorted(set(base) & set(other))
+    if not any(base[k] or other[k] for k in keys):
+        return None
+    apart = [k for k in keys if not base[k] or base[k] != other[k]]
+    if not apart:
+        return None
+
+    def count(side: dict[tuple[str, int], str]) -> str:
+        names: dict[str, int] = {}
+        for k in apart:
+            names[side[k] or "not named"] = names.get(side[k] or "not named", 0) + 1
+        return "; ".join(f"{n} x {name}" for name, n in sorted(names.items()))
+
+    return (f"    kernels: {len(apart)} of {len(keys)} pairs not known to share CPU kernels "
+            f"(base: {count(base)}; agent: {count(other)}); such pairs can differ by the "
+            "machine alone")
+
+
 JOIN_KEYS = ("seed_offset", "step_timeout_s", "agent_config_sha256")
 """Keys of ``ib-eval.json`` (``harness.runner.suite_runner.run_identity``) that the pieces
 of one run share; the route ids and their hash differ by design."""
@@ -246,6 +290,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _compare(args: argparse.Namespace, runs: dict[str, list[Path]]) -> int:
     base = scores(runs[args.base], args.metric)
+    base_kernels = kernels(runs[args.base])
     total = args.metric not in SCORES
     own = "sum" if total else "mean"
     print(f"{args.suite_dir}: {args.metric} of each agent minus {args.base}'s, paired "
@@ -264,6 +309,9 @@ def _compare(args: argparse.Namespace, runs: dict[str, list[Path]]) -> int:
         b, o = own_values(base, other, total)
         print(f"{name:<{width}} {n:>6}  {b:>9.2f}  {o:>10.2f}  {mean:>+10.2f}  {se:>8.2f}   "
               f"{w}/{t}/{lo}")
+        note = kernel_note(base_kernels, kernels(run))
+        if note:
+            print(note)
         if args.largest > 0:
             median, top, rest = largest(base, other, args.largest)
             gains = ", ".join(f"route {rid} rep {rep} {x:+.2f}" for (rid, rep), x in top)

@@ -201,3 +201,34 @@ def test_with_adds_a_run_directory_from_elsewhere(tmp_path, capsys):
     assert pc.main([str(tmp_path / "suite"), "--base", "a",
                     "--with", str(tmp_path / "other" / "a")]) == 2
     assert "has the name of a run directory" in capsys.readouterr().err
+
+
+def _kernel_run(path: Path, agent: str, rc: dict[tuple[str, int], float], cpus) -> None:
+    """A run whose records name the CPU of each (None: a record written before the field)."""
+    records = [RouteResult(rid, k, RouteStatus.AGENT_TIMED_OUT, (), v, 100.0, 10.0, 0.0,
+                           "town05", "Clear", "Noon",
+                           extras={} if cpu is None else {"kernels": {
+                               "cpu": cpu, "machine": "x86_64", "numpy": "2.4.6", "env": {},
+                               "torch": "2.13.0", "torch_cpu": "AVX512", "torch_threads": 1}})
+               for ((rid, k), v), cpu in zip(rc.items(), cpus)]
+    write_run(path, records, agent=agent, suite="s", profile="lb1", repetitions=1,
+              total_routes=len(records))
+
+
+def test_kernels_line_counts_pairs_not_known_to_share_kernels(tmp_path, capsys):
+    rc = {("0", 0): 50.0, ("1", 0): 40.0, ("2", 0): 30.0}
+    _kernel_run(tmp_path / "a", "a", rc, ["EPYC", "EPYC", None])
+    _kernel_run(tmp_path / "b", "b", rc, ["EPYC", "Xeon", "EPYC"])
+    _kernel_run(tmp_path / "c", "c", rc, ["EPYC", "EPYC", None])
+    assert pc.main([str(tmp_path), "--base", "a"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    # b: route 0 shares EPYC; route 1 is EPYC against Xeon; route 2's base names none
+    i = next(n for n, line in enumerate(out) if line.startswith("b "))
+    assert out[i + 1].startswith("    kernels: 2 of 3 pairs not known to share CPU kernels")
+    assert "base: 1 x EPYC, numpy 2.4.6, torch 2.13.0 AVX512; 1 x not named" in out[i + 1]
+    assert "agent: 1 x EPYC, numpy 2.4.6, torch 2.13.0 AVX512; 1 x Xeon," in out[i + 1]
+    # c: its one unnamed pair is unnamed on both sides too, but not known to match
+    j = next(n for n, line in enumerate(out) if line.startswith("c "))
+    assert out[j + 1].startswith("    kernels: 1 of 3 pairs")
+    assert pc.kernel_note({("0", 0): "x"}, {("0", 0): "x"}) is None  # all shared
+    assert pc.kernel_note({("0", 0): ""}, {("0", 0): ""}) is None  # neither side names any
