@@ -3,7 +3,7 @@
     .venv/bin/python scripts/kernel_probe.py
     ATEN_CPU_CAPABILITY=avx2 .venv/bin/python scripts/kernel_probe.py   # another kernel set
 
-Prints this process's kernel fingerprint (``harness.runner.kernels``, what every record
+Prints the machine's kernel fingerprint (``harness.runner.kernels``, what every record
 carries in ``extras["kernels"]``), then one digest per output: the world's actors after
 ``--steps`` ticks of a dense town05 scene (``benchmarks/sensors.py``'s), each sensor of the
 InteractionNet rig rendered there, and each output of the shipped checkpoint on a fixed

@@ -168,14 +168,15 @@ def scores(run_dirs: list[Path], metric: str) -> dict[tuple[str, int], float]:
 def kernels(run_dirs: list[Path]) -> dict[tuple[str, int], str]:
     """(route id, repetition) -> a short name of the record's CPU kernels, '' where the
     record names none (written before ``extras["kernels"]``)."""
+    from harness.runner.kernels import simd_level
     from metrics.io import read_run
 
     def name(fp) -> str:
         if not isinstance(fp, dict):
             return ""
-        torch = f", torch {fp['torch']} {fp['torch_cpu']}" if "torch_cpu" in fp else ""
         env = "".join(f", {k}={v}" for k, v in sorted(fp.get("env", {}).items()))
-        return f"{fp.get('cpu') or fp.get('machine', '?')}, numpy {fp.get('numpy')}{torch}{env}"
+        return (f"{fp.get('cpu') or fp.get('machine', '?')} {simd_level(fp.get('simd', []))}, "
+                f"numpy {fp.get('numpy')}, torch {fp.get('torch')}{env}")
 
     return {(r.route_id, r.repetition): name(r.extras.get("kernels"))
             for d in run_dirs for r in read_run(d)[0]}

@@ -15,10 +15,8 @@ from __future__ import annotations
 import functools
 import os
 import platform
-import sys
+from importlib import metadata
 from typing import Any
-
-import numpy as np
 
 KERNEL_ENV = (
     "ATEN_CPU_CAPABILITY",
@@ -31,37 +29,61 @@ KERNEL_ENV = (
 )
 """Environment variables that choose the libraries' kernels; those set are recorded."""
 
+SIMD_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx_vnni", "avx512f", "avx512bw", "avx512vl",
+              "avx512dq", "avx512_vnni", "avx512_bf16", "amx_tile")
+"""The CPU flags by which torch, oneDNN, MKL, numpy and OpenCV pick their kernels
+(torch's ATen, for one, runs its AVX512 kernels where avx512f, bw, vl and dq are all there)."""
+
 
 @functools.lru_cache(maxsize=1)
-def cpu_model() -> str:
-    """The CPU's model name (``/proc/cpuinfo``, else ``platform.processor()``), or ''."""
+def cpu_info() -> tuple[str, tuple[str, ...]]:
+    """(model name, the :data:`SIMD_FLAGS` it has) from ``/proc/cpuinfo``; elsewhere
+    ``platform.processor()`` and no flags."""
+    model, flags = "", set()
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as f:
             for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
+                key, _, value = line.partition(":")
+                if key.strip() == "model name" and not model:
+                    model = value.strip()
+                elif key.strip() == "flags" and not flags:
+                    flags = set(value.split())
     except OSError:
         pass
-    return platform.processor()
+    return model or platform.processor(), tuple(f for f in SIMD_FLAGS if f in flags)
+
+
+def simd_level(flags: tuple[str, ...] | list[str]) -> str:
+    """The widest vector unit of ``flags``: ``AVX512``, ``AVX2``, ``AVX`` or ``SSE``."""
+    if {"avx512f", "avx512bw", "avx512vl", "avx512dq"} <= set(flags):
+        return "AVX512"
+    return "AVX2" if "avx2" in flags else "AVX" if "avx" in flags else "SSE"
+
+
+@functools.cache
+def _version(package: str) -> str | None:
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return None
 
 
 def kernel_fingerprint() -> dict[str, Any]:
-    """This process's CPU and kernel choices, JSON-safe.
+    """This machine's CPU and the libraries that pick kernels by it, JSON-safe.
 
-    Keys: ``cpu`` (model name), ``machine`` (``platform.machine()``), ``numpy`` (version),
-    ``env`` (the :data:`KERNEL_ENV` variables that are set), and where torch is loaded (the
-    harness never imports it; a sensor agent does) ``torch`` (version), ``torch_cpu``
-    (ATen's CPU capability, e.g. ``AVX512``) and ``torch_threads``.
+    Keys: ``cpu`` (model name), ``machine`` (``platform.machine()``), ``simd`` (the
+    :data:`SIMD_FLAGS` present), ``numpy``, ``torch`` and ``opencv`` (installed versions,
+    None where missing) and ``env`` (the :data:`KERNEL_ENV` variables that are set). Read
+    without importing torch, so a record's fingerprint does not depend on what its
+    process happened to load.
     """
-    out: dict[str, Any] = {
-        "cpu": cpu_model(),
+    cpu, simd = cpu_info()
+    return {
+        "cpu": cpu,
         "machine": platform.machine(),
-        "numpy": np.__version__,
+        "simd": list(simd),
+        "numpy": _version("numpy"),
+        "torch": _version("torch"),
+        "opencv": _version("opencv-python-headless"),
         "env": {k: os.environ[k] for k in KERNEL_ENV if k in os.environ},
     }
-    torch = sys.modules.get("torch")
-    if torch is not None:
-        out["torch"] = torch.__version__
-        out["torch_cpu"] = torch.backends.cpu.get_cpu_capability()
-        out["torch_threads"] = torch.get_num_threads()
-    return out

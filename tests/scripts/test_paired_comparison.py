@@ -208,8 +208,8 @@ def _kernel_run(path: Path, agent: str, rc: dict[tuple[str, int], float], cpus) 
     records = [RouteResult(rid, k, RouteStatus.AGENT_TIMED_OUT, (), v, 100.0, 10.0, 0.0,
                            "town05", "Clear", "Noon",
                            extras={} if cpu is None else {"kernels": {
-                               "cpu": cpu, "machine": "x86_64", "numpy": "2.4.6", "env": {},
-                               "torch": "2.13.0", "torch_cpu": "AVX512", "torch_threads": 1}})
+                               "cpu": cpu, "machine": "x86_64", "simd": ["avx", "avx2"],
+                               "numpy": "2.4.6", "torch": "2.13.0", "env": {}}})
                for ((rid, k), v), cpu in zip(rc.items(), cpus)]
     write_run(path, records, agent=agent, suite="s", profile="lb1", repetitions=1,
               total_routes=len(records))
@@ -225,8 +225,8 @@ def test_kernels_line_counts_pairs_not_known_to_share_kernels(tmp_path, capsys):
     # b: route 0 shares EPYC; route 1 is EPYC against Xeon; route 2's base names none
     i = next(n for n, line in enumerate(out) if line.startswith("b "))
     assert out[i + 1].startswith("    kernels: 2 of 3 pairs not known to share CPU kernels")
-    assert "base: 1 x EPYC, numpy 2.4.6, torch 2.13.0 AVX512; 1 x not named" in out[i + 1]
-    assert "agent: 1 x EPYC, numpy 2.4.6, torch 2.13.0 AVX512; 1 x Xeon," in out[i + 1]
+    assert "base: 1 x EPYC AVX2, numpy 2.4.6, torch 2.13.0; 1 x not named" in out[i + 1]
+    assert "agent: 1 x EPYC AVX2, numpy 2.4.6, torch 2.13.0; 1 x Xeon AVX2," in out[i + 1]
     # c: its one unnamed pair is unnamed on both sides too, but not known to match
     j = next(n for n, line in enumerate(out) if line.startswith("c "))
     assert out[j + 1].startswith("    kernels: 1 of 3 pairs")

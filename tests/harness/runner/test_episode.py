@@ -67,7 +67,7 @@ def test_same_seed_same_record_for_the_shipped_sensor_agent(straight_route):
     assert a.duration_game_s == pytest.approx(7.0, abs=0.1)
     assert a.extras["summary"]["n_predictions"] > 0  # predictions scored against 5 s of truth
     assert a.extras["summary"]["mean_speed_mps"] > 0.1  # it moved
-    assert a.extras["kernels"]["torch_cpu"] == torch.backends.cpu.get_cpu_capability()
+    assert a.extras["kernels"]["torch"] == torch.__version__
     assert _strip_wall(a) == _strip_wall(b)
 
 
