@@ -24,6 +24,7 @@ from typing import NoReturn
 from agents.registry import AgentNotFoundError, agent_label, canonical_spec, resolve_agent
 from harness.runner.episode import EpisodeConfig
 from harness.runner.junit import FailOnError, parse_fail_on, write_junit
+from harness.runner.kernels import mixed_kernels_note
 from harness.runner.pool import Backend, PoolConfig
 from harness.runner.progress import ProgressBar, summary_table
 from harness.runner.suite_runner import ResumeError, RunSpec, run_suite
@@ -233,6 +234,8 @@ def _run(plan: _Plan) -> int:
     print(f"{PROG}: {spec.suite.name} x{spec.repetitions}, agent {spec.agent_name}, "
           f"profile {spec.profile} -> {spec.out_dir}")
     print(summary_table(outcome.results, spec.profile, spec.total, len(spec.suite.routes)))
+    if outcome.kept and (note := mixed_kernels_note(outcome.results)):
+        print(f"{PROG}: note: {note}", file=sys.stderr)
     if outcome.interrupted:
         print(f"{PROG}: interrupted; {len(outcome.results)}/{spec.total} records kept. "
               f"Continue with: --resume --out {spec.out_dir}", file=sys.stderr)

@@ -15,8 +15,11 @@ from __future__ import annotations
 import functools
 import os
 import platform
+from collections.abc import Sequence
 from importlib import metadata
 from typing import Any
+
+from metrics.records import RouteResult
 
 KERNEL_ENV = (
     "ATEN_CPU_CAPABILITY",
@@ -87,3 +90,18 @@ def kernel_fingerprint() -> dict[str, Any]:
         "opencv": _version("opencv-python-headless"),
         "env": {k: os.environ[k] for k in KERNEL_ENV if k in os.environ},
     }
+
+
+def mixed_kernels_note(results: Sequence[RouteResult]) -> str | None:
+    """A one-line note when the records that drove (game time > 0) were not all driven on
+    this machine's kernels, as a resume on another machine leaves them; None when they were."""
+    here = kernel_fingerprint()
+    driven = [r.extras for r in results if r.duration_game_s > 0]
+    other = sum(e.get("kernels") != here for e in driven)
+    if other == 0:
+        return None
+    unnamed = sum("kernels" not in e for e in driven)
+    named = f", {unnamed} of them naming none" if unnamed else ""
+    return (f"{other} of {len(driven)} driven records came from other CPU kernels than this "
+            f"machine's{named}; a sensor agent's records differ across kernels, so this run "
+            "mixes machines (docs/results.md, 'Determinism')")

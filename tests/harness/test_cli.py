@@ -292,3 +292,19 @@ def test_ray_backend_full_smoke_suite_two_workers(tmp_path):
     assert _run(base + ["--out", str(tmp_path / "r"), "--backend", "ray", "--workers",
                         "2"]) == 0
     assert _records(tmp_path / "p") == _records(tmp_path / "r")
+
+
+def test_resume_says_so_when_kept_records_came_from_other_kernels(tmp_path, files, capsys):
+    out = tmp_path / "run"
+    argv = ["--routes", files["routes"], "--agent", f"{FAULTS}:Straight", "--quiet",
+            "--out", str(out)]
+    assert _run(argv) == 0
+    assert "note:" not in capsys.readouterr().err  # a fresh run: one machine's kernels
+    assert _run(argv + ["--resume", "--repetitions", "2"]) == 0
+    assert "note:" not in capsys.readouterr().err  # kept on this machine too
+    data = json.loads((out / "results.json").read_text())
+    data["_ib"]["records"][0]["extras"]["kernels"]["cpu"] = "another machine's CPU"
+    (out / "results.json").write_text(json.dumps(data))
+    assert _run(argv + ["--resume", "--repetitions", "3"]) == 0
+    err = capsys.readouterr().err
+    assert "ib-eval: note: 1 of 3 driven records came from other CPU kernels" in err

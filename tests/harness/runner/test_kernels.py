@@ -10,7 +10,14 @@ from importlib import metadata
 import numpy as np
 import torch
 
-from harness.runner.kernels import KERNEL_ENV, SIMD_FLAGS, kernel_fingerprint, simd_level
+from harness.runner.kernels import (
+    KERNEL_ENV,
+    SIMD_FLAGS,
+    kernel_fingerprint,
+    mixed_kernels_note,
+    simd_level,
+)
+from metrics.records import RouteResult, RouteStatus
 
 
 def test_fingerprint_names_the_libraries_the_cpu_and_the_kernel_variables_set(monkeypatch):
@@ -39,3 +46,17 @@ def test_simd_level_matches_atens_choice_on_this_cpu():
     aten = torch.backends.cpu.get_cpu_capability()  # ATen's own pick, without overrides
     if aten in ("AVX512", "AVX2") and "ATEN_CPU_CAPABILITY" not in os.environ:
         assert simd_level(kernel_fingerprint()["simd"]) == aten
+
+
+def _result(game_s: float, extras: dict) -> RouteResult:
+    return RouteResult("0", 0, RouteStatus.AGENT_TIMED_OUT, (), 10.0, 100.0, game_s, 1.0,
+                       "town05", "Clear", "Noon", extras=extras)
+
+
+def test_mixed_kernels_note_counts_driven_records_from_elsewhere():
+    here = {"kernels": kernel_fingerprint()}
+    elsewhere = {"kernels": {**kernel_fingerprint(), "cpu": "another CPU"}}
+    assert mixed_kernels_note([_result(5.0, here), _result(0.0, {"failure": "x"})]) is None
+    note = mixed_kernels_note([_result(5.0, here), _result(5.0, elsewhere), _result(5.0, {})])
+    assert note.startswith("2 of 3 driven records came from other CPU kernels")
+    assert ", 1 of them naming none;" in note
