@@ -17,8 +17,7 @@ Tracebacks and messages go to ``<log_dir>/<route_id>_rep<k>.log``; the failure m
 also kept in ``extras["failure"]``. The per-tick samples (:mod:`harness.runner.samples`)
 are summarised by :func:`metrics.extras.compact_result` before the record leaves the
 worker. Wall-clock values are ``duration_system_s`` and ``extras["wall_agent_step_s"]``
-(mean / max ``run_step`` time, s); the rest is a function of route, seed, agent and the CPU
-kernels that ``extras["kernels"]`` names (:mod:`harness.runner.kernels`).
+(mean / max ``run_step`` time, s); the rest is fixed by route, seed, agent and CPU kernels.
 """
 
 from __future__ import annotations
@@ -369,12 +368,11 @@ class _Episode:
 
     def _result(self, status: RouteStatus, message: str | None) -> RouteResult:
         extras = self.samples.extras()
-        extras["scenario_count"] = len(self.route.scenarios)
-        extras["scenarios_triggered"] = sum(ev.started_t is not None for ev in self.events)
+        extras.update(scenario_count=len(self.route.scenarios), kernels=kernel_fingerprint(),
+                      scenarios_triggered=sum(ev.started_t is not None for ev in self.events))
         extras["wall_agent_step_s"] = {
             "mean": self.watchdog.total_s / max(self.watchdog.calls, 1),
             "max": self.watchdog.max_s, "calls": self.watchdog.calls}
-        extras["kernels"] = kernel_fingerprint()
         if message:
             extras["failure"] = message.splitlines()[0]
         return compact_result(RouteResult(
