@@ -64,8 +64,7 @@ def run_round(tasks: list[EpisodeTask], config: EpisodeConfig, workers: int,
 
 def comparable(r: RouteResult) -> RouteResult:
     """The record without its wall times (the only fields the variants may differ in)."""
-    extras = {k: v for k, v in r.extras.items() if not k.startswith("wall_")}
-    return dataclasses.replace(r, duration_system_s=0.0, extras=extras)
+    return r.reproducible_part()
 
 
 def table(rounds: list[list[Round]]) -> list[str]:

@@ -10,6 +10,7 @@ Units are SI; times are simulation seconds unless a name says ``system``.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 from dataclasses import dataclass, field
 from typing import Any
@@ -120,6 +121,15 @@ class RouteResult:
     weather: str
     daytime: str
     extras: dict[str, Any] = field(default_factory=dict)
+
+    def reproducible_part(self) -> RouteResult:
+        """The record without what says how and where it was driven: the wall times
+        (``duration_system_s`` set to 0, the ``extras["wall_*"]`` keys) and the CPU kernels
+        (``extras["kernels"]``). Two runs of a record on one machine's kernels give equal
+        parts (docs/results.md, "Determinism")."""
+        extras = {k: v for k, v in self.extras.items()
+                  if not k.startswith("wall_") and k != "kernels"}
+        return dataclasses.replace(self, duration_system_s=0.0, extras=extras)
 
     @property
     def km_driven(self) -> float:

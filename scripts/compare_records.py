@@ -4,8 +4,8 @@
 
 Reads each ``results.json`` (``metrics.io.read_run``) and pairs the records on (route id,
 repetition). Two records are the same when every field is equal to the last bit except the
-wall-clock ones (``duration_system_s``, ``extras["wall_agent_step_s"]``) and the kernel
-fingerprint (``extras["kernels"]``, which says where a record was driven, not what it is).
+wall-clock ones (``duration_system_s``, ``extras["wall_*"]``) and the kernel fingerprint
+(``extras["kernels"]``, which says where a record was driven, not what it is).
 Prints how many pairs are the same and, for each other pair, the fields that differ and
 both route completions. Exit code 0 when every pair is the same, 1 when one differs, 2 when a
 directory cannot be read. This is the check behind docs/results.md, "Determinism".
@@ -20,15 +20,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-IGNORED_EXTRAS = ("wall_agent_step_s", "kernels")
-"""Extras keys that say how and where a record was driven, not what happened in it."""
-
 
 def comparable(record) -> dict:
-    """The record's fields as a dict, without the wall times and the kernel fingerprint."""
-    out = dataclasses.asdict(record)
+    """The record's fields as a dict, without the wall times and the kernel fingerprint
+    (``RouteResult.reproducible_part``)."""
+    out = dataclasses.asdict(record.reproducible_part())
     out.pop("duration_system_s")
-    out["extras"] = {k: v for k, v in out["extras"].items() if k not in IGNORED_EXTRAS}
     return out
 
 

@@ -3,7 +3,6 @@ LiDAR sweeps changes nothing the agent does), and at the sizes its settings ask 
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 
@@ -71,9 +70,7 @@ def test_skipping_the_unread_sweeps_changes_no_record(monkeypatch, tmp_path):
         sweeps.clear()
         cfg = EpisodeConfig(agent=agent, agent_config=str(conf), profile="lb1", max_game_s=6.0)
         r = run_episode(EpisodeTask(0, 0, route), cfg)
-        extras = {k: v for k, v in r.extras.items() if not k.startswith("wall_")}
-        records.append((dataclasses.replace(r, duration_system_s=0.0, extras=extras),
-                        len(sweeps)))
+        records.append((r.reproducible_part(), len(sweeps)))
     (following, n_following), (own_rate, n_own) = records
     assert following.duration_game_s == pytest.approx(6.0, abs=0.1)
     assert following.extras["summary"]["n_predictions"] > 0

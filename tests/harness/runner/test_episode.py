@@ -47,8 +47,7 @@ def test_straight_agent_completes_the_straight_route(straight_route, tmp_path):
 
 def _strip_wall(r):
     """The record without its wall times (the only fields a determinism check may differ in)."""
-    extras = {k: v for k, v in r.extras.items() if not k.startswith("wall_")}
-    return dataclasses.replace(r, duration_system_s=0.0, extras=extras)
+    return r.reproducible_part()
 
 
 def test_same_seed_same_record(straight_route, tmp_path):

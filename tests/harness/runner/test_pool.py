@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import time
 
@@ -60,8 +59,7 @@ def _hang(task, config, report) -> RouteResult:
 
 def _strip_wall(r: RouteResult) -> RouteResult:
     """The record without its wall times (the only fields that may differ between runs)."""
-    extras = {k: v for k, v in r.extras.items() if not k.startswith("wall_")}
-    return dataclasses.replace(r, duration_system_s=0.0, extras=extras)
+    return r.reproducible_part()
 
 
 TWO = PoolConfig(workers=2)
