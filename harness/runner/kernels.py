@@ -93,15 +93,15 @@ def kernel_fingerprint() -> dict[str, Any]:
 
 
 def mixed_kernels_note(results: Sequence[RouteResult]) -> str | None:
-    """A one-line note when the records that drove (game time > 0) were not all driven on
-    this machine's kernels, as a resume on another machine leaves them; None when they were."""
+    """A one-line note when the records that drove (game time > 0) do not all name this
+    machine's kernels, as a resume on another machine leaves them; None when they do."""
     here = kernel_fingerprint()
     driven = [r.extras for r in results if r.duration_game_s > 0]
     other = sum(e.get("kernels") != here for e in driven)
     if other == 0:
         return None
     unnamed = sum("kernels" not in e for e in driven)
-    named = f", {unnamed} of them naming none" if unnamed else ""
-    return (f"{other} of {len(driven)} driven records came from other CPU kernels than this "
-            f"machine's{named}; a sensor agent's records differ across kernels, so this run "
-            "mixes machines (docs/results.md, 'Determinism')")
+    return (f"{other} of {len(driven)} driven records are not known to come from this "
+            f"machine's CPU kernels ({other - unnamed} name others, {unnamed} name none); a "
+            "sensor agent's records differ across kernels, so this run may mix machines "
+            "(docs/results.md, 'Determinism')")

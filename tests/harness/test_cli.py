@@ -307,4 +307,5 @@ def test_resume_says_so_when_kept_records_came_from_other_kernels(tmp_path, file
     (out / "results.json").write_text(json.dumps(data))
     assert _run(argv + ["--resume", "--repetitions", "3"]) == 0
     err = capsys.readouterr().err
-    assert "ib-eval: note: 1 of 3 driven records came from other CPU kernels" in err
+    assert "ib-eval: note: 1 of 3 driven records are not known to come from this" in err
+    assert "(1 name others, 0 name none)" in err

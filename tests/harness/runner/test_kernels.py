@@ -58,5 +58,5 @@ def test_mixed_kernels_note_counts_driven_records_from_elsewhere():
     elsewhere = {"kernels": {**kernel_fingerprint(), "cpu": "another CPU"}}
     assert mixed_kernels_note([_result(5.0, here), _result(0.0, {"failure": "x"})]) is None
     note = mixed_kernels_note([_result(5.0, here), _result(5.0, elsewhere), _result(5.0, {})])
-    assert note.startswith("2 of 3 driven records came from other CPU kernels")
-    assert ", 1 of them naming none;" in note
+    assert note.startswith("2 of 3 driven records are not known to come from this machine's")
+    assert "(1 name others, 1 name none);" in note
