@@ -66,10 +66,12 @@ def _eval(suite: str, agent: str, reps: int, workers: int) -> dict:
     if proc.returncode not in (0, 1, 130):
         raise SystemExit(f"ib-eval failed (exit {proc.returncode}): {' '.join(cmd)}")
     done, total = _progress(out)
+    from harness.runner.kernels import kernel_fingerprint
+
     return {"run": f"{suite}/{agent}", "command": " ".join(_shown(c) for c in cmd),
             "code": code, "wall_s": round(time.perf_counter() - start, 1), "kept": kept,
             "records": done, "total": total, "exit": proc.returncode,
-            "date": time.strftime("%Y-%m-%d")}
+            "date": time.strftime("%Y-%m-%d"), "kernels": kernel_fingerprint()}
 
 
 def _summary(sittings: list[dict]) -> str:

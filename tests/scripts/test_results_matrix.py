@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from harness.runner.kernels import kernel_fingerprint
+
 _PATH = Path(__file__).resolve().parents[2] / "scripts" / "results_matrix.py"
 _spec = importlib.util.spec_from_file_location("results_matrix", _PATH)
 rm = importlib.util.module_from_spec(_spec)
@@ -157,6 +159,7 @@ sys.exit(0 if n == 2 else 130)
     log = json.loads((matrix / "sittings.json").read_text())
     assert [(x["exit"], x["kept"], x["records"], x["code"]) for x in log] == [
         (130, 0, 1, "abc1234"), (0, 1, 2, "def5678")]
+    assert all(x["kernels"] == kernel_fingerprint() for x in log)  # the machine of each
     text = doc.read_text()
     assert "| x |" in text and "in 2 sittings (code abc1234, def5678)" in text
     assert "so far" not in text
