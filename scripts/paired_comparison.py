@@ -166,26 +166,26 @@ def scores(run_dirs: list[Path], metric: str) -> dict[tuple[str, int], float]:
 
 
 def kernels(run_dirs: list[Path]) -> dict[tuple[str, int], str]:
-    """(route id, repetition) -> a short name of the record's CPU kernels, '' where the
-    record names none (written before ``extras["kernels"]``)."""
-    from harness.runner.kernels import simd_level
+    """(route id, repetition) -> the record's whole kernel fingerprint as canonical JSON, ''
+    where the record names none (written before ``extras["kernels"]``)."""
     from metrics.io import read_run
 
-    def name(fp) -> str:
-        if not isinstance(fp, dict):
-            return ""
-        env = "".join(f", {k}={v}" for k, v in sorted(fp.get("env", {}).items()))
-        return (f"{fp.get('cpu') or fp.get('machine', '?')} {simd_level(fp.get('simd', []))}, "
-                f"numpy {fp.get('numpy')}, torch {fp.get('torch')}{env}")
-
-    return {(r.route_id, r.repetition): name(r.extras.get("kernels"))
+    return {(r.route_id, r.repetition): json.dumps(r.extras["kernels"], sort_keys=True)
+            if isinstance(r.extras.get("kernels"), dict) else ""
             for d in run_dirs for r in read_run(d)[0]}
 
 
-def kernel_note(base: dict[tuple[str, int], str], other: dict[tuple[str, int], str]
-                ) -> str | None:
+def _label(fingerprint_json: str) -> str:
+    """A fingerprint of :func:`kernels` in a few words (``harness.runner.kernels.describe``)."""
+    from harness.runner.kernels import describe
+
+    return describe(json.loads(fingerprint_json))
+
+
+def kernel_note(base: dict[tuple[str, int], str], other: dict[tuple[str, int], str],
+                label=str) -> str | None:
     """The ``kernels:`` line for the shared pairs, or None when every pair names the same
-    kernels on both sides or neither side names any."""
+    kernels on both sides or neither side names any; ``label`` names a fingerprint."""
     keys = sorted(set(base) & set(other))
     if not any(base[k] or other[k] for k in keys):
         return None
@@ -196,7 +196,8 @@ def kernel_note(base: dict[tuple[str, int], str], other: dict[tuple[str, int], s
     def count(side: dict[tuple[str, int], str]) -> str:
         names: dict[str, int] = {}
         for k in apart:
-            names[side[k] or "not named"] = names.get(side[k] or "not named", 0) + 1
+            name = label(side[k]) if side[k] else "not named"
+            names[name] = names.get(name, 0) + 1
         return "; ".join(f"{n} x {name}" for name, n in sorted(names.items()))
 
     return (f"    kernels: {len(apart)} of {len(keys)} pairs not known to share CPU kernels "
@@ -310,7 +311,7 @@ def _compare(args: argparse.Namespace, runs: dict[str, list[Path]]) -> int:
         b, o = own_values(base, other, total)
         print(f"{name:<{width}} {n:>6}  {b:>9.2f}  {o:>10.2f}  {mean:>+10.2f}  {se:>8.2f}   "
               f"{w}/{t}/{lo}")
-        note = kernel_note(base_kernels, kernels(run))
+        note = kernel_note(base_kernels, kernels(run), label=_label)
         if note:
             print(note)
         if args.largest > 0:

@@ -92,6 +92,15 @@ def kernel_fingerprint() -> dict[str, Any]:
     }
 
 
+def describe(fingerprint: dict[str, Any]) -> str:
+    """A :func:`kernel_fingerprint` in a few words: CPU, vector level, library versions and
+    the kernel variables set (the full flags and the OpenCV version are left out)."""
+    env = "".join(f", {k}={v}" for k, v in sorted(fingerprint.get("env", {}).items()))
+    cpu = fingerprint.get("cpu") or fingerprint.get("machine", "?")
+    return (f"{cpu} {simd_level(fingerprint.get('simd', []))}, numpy "
+            f"{fingerprint.get('numpy')}, torch {fingerprint.get('torch')}{env}")
+
+
 def mixed_kernels_note(results: Sequence[RouteResult]) -> str | None:
     """A one-line note when the records that drove (game time > 0) do not all name this
     machine's kernels, as a resume on another machine leaves them; None when they do."""

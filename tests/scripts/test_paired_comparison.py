@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 import math
 from pathlib import Path
 
@@ -232,3 +233,15 @@ def test_kernels_line_counts_pairs_not_known_to_share_kernels(tmp_path, capsys):
     assert out[j + 1].startswith("    kernels: 1 of 3 pairs")
     assert pc.kernel_note({("0", 0): "x"}, {("0", 0): "x"}) is None  # all shared
     assert pc.kernel_note({("0", 0): ""}, {("0", 0): ""}) is None  # neither side names any
+
+
+def test_kernels_line_compares_the_whole_fingerprint_not_its_short_name(tmp_path, capsys):
+    rc = {("0", 0): 50.0}
+    _kernel_run(tmp_path / "a", "a", rc, ["EPYC"])
+    _kernel_run(tmp_path / "b", "b", rc, ["EPYC"])
+    path = tmp_path / "b" / "results.json"  # same CPU and versions, one more vector flag
+    data = json.loads(path.read_text())
+    data["_ib"]["records"][0]["extras"]["kernels"]["simd"].append("avx512_bf16")
+    path.write_text(json.dumps(data))
+    assert pc.main([str(tmp_path), "--base", "a"]) == 0
+    assert "kernels: 1 of 1 pairs not known to share" in capsys.readouterr().out

@@ -13,6 +13,7 @@ import torch
 from harness.runner.kernels import (
     KERNEL_ENV,
     SIMD_FLAGS,
+    describe,
     kernel_fingerprint,
     mixed_kernels_note,
     simd_level,
@@ -60,3 +61,9 @@ def test_mixed_kernels_note_counts_driven_records_from_elsewhere():
     note = mixed_kernels_note([_result(5.0, here), _result(5.0, elsewhere), _result(5.0, {})])
     assert note.startswith("2 of 3 driven records are not known to come from this machine's")
     assert "(1 name others, 1 name none);" in note
+
+
+def test_describe_names_cpu_level_versions_and_variables():
+    fp = {"cpu": "EPYC", "simd": ["avx", "avx2"], "numpy": "2.4.6", "torch": "2.13.0",
+          "env": {"MKL_CBWR": "AVX2"}}
+    assert describe(fp) == "EPYC AVX2, numpy 2.4.6, torch 2.13.0, MKL_CBWR=AVX2"
