@@ -24,7 +24,7 @@ from typing import NoReturn
 from agents.registry import AgentNotFoundError, agent_label, canonical_spec, resolve_agent
 from harness.runner.episode import EpisodeConfig
 from harness.runner.junit import FailOnError, parse_fail_on, write_junit
-from harness.runner.kernels import mixed_kernels_note
+from harness.runner.kernels import KernelMode, KernelModeError, mixed_kernels_note, select_kernels
 from harness.runner.pool import Backend, PoolConfig
 from harness.runner.progress import ProgressBar, summary_table
 from harness.runner.suite_runner import ResumeError, RunSpec, run_suite
@@ -104,6 +104,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="scoring profile (default: the suite's): " + ", ".join(PROFILE_NAMES))
     p.add_argument("--step-timeout", type=_positive_float, default=10.0, metavar="S",
                    help="wall-time limit of one run_step, s (default 10)")
+    p.add_argument("--kernels", choices=[m.value for m in KernelMode], default="native",
+                   help="torch's kernels: native (this CPU's fastest; records repeat on this "
+                        "machine) or portable (the same on any x86-64 CPU with AVX2, slower; "
+                        "docs/results.md, 'Determinism')")
     p.add_argument("--fail-under", type=_ds, metavar="DS",
                    help="exit 1 when the mean DS is below DS")
     p.add_argument("--junit", metavar="FILE", help="write JUnit XML, one case per record")
@@ -179,12 +183,14 @@ def _validate_agent_setup(agent: str, agent_config: str | None) -> None:
 def _plan(argv: list[str] | None) -> _Plan:
     args = build_parser().parse_args(argv)
     try:
+        select_kernels(KernelMode(args.kernels))  # before anything runs torch
         suite = _load_routes(args)
         profile = get_profile(args.profile or suite.default_profile).name
         agent = canonical_spec(args.agent)
         resolve_agent(agent)
         fail_on = parse_fail_on(args.fail_on)
-    except (SuiteError, UnknownProfileError, AgentNotFoundError, FailOnError) as e:
+    except (KernelModeError, SuiteError, UnknownProfileError, AgentNotFoundError,
+            FailOnError) as e:
         raise InputError(str(e)) from None
     if args.agent_config is not None and not Path(args.agent_config).exists():
         raise InputError(f"--agent-config {args.agent_config} does not exist")
@@ -200,7 +206,8 @@ def _plan(argv: list[str] | None) -> _Plan:
     episode = EpisodeConfig(agent=agent, agent_config=args.agent_config,
                             step_timeout_s=args.step_timeout, profile=profile,
                             seed_offset=args.seed, log_dir=str(out / "logs"),
-                            video_dir=str(out / "videos") if args.record else None)
+                            video_dir=str(out / "videos") if args.record else None,
+                            kernels=KernelMode(args.kernels))
     pool = PoolConfig(workers=args.workers, backend=Backend(args.backend),
                       ray_address=args.ray_address)
     spec = RunSpec(suite=suite, agent_name=label, out_dir=out, profile=profile,

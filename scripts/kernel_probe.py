@@ -2,6 +2,7 @@
 
     .venv/bin/python scripts/kernel_probe.py
     ATEN_CPU_CAPABILITY=avx2 .venv/bin/python scripts/kernel_probe.py   # another kernel set
+    .venv/bin/python scripts/kernel_probe.py --kernels portable         # ib-eval's option
 
 Prints the machine's kernel fingerprint (``harness.runner.kernels``, what every record
 carries in ``extras["kernels"]``), then one digest per output: the world's actors after
@@ -75,11 +76,26 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--vehicles", type=int, default=100, help="background vehicles (100)")
     p.add_argument("--steps", type=int, default=40, help="world ticks before the render (40)")
+    p.add_argument("--kernels", choices=("native", "portable"), default="native",
+                   help="torch's kernels, as ib-eval --kernels (native)")
     args = p.parse_args(argv)
     if args.vehicles < 1 or args.steps < 0:
         p.error("--vehicles must be >= 1 and --steps >= 0")
+    from harness.runner.kernels import (
+        KernelMode,
+        KernelModeError,
+        enter_kernels,
+        kernel_fingerprint,
+        select_kernels,
+    )
+
+    try:
+        select_kernels(KernelMode(args.kernels))
+        enter_kernels(KernelMode(args.kernels))
+    except KernelModeError as e:
+        print(f"kernel_probe: error: {e}", file=sys.stderr)
+        return 2
     digests = probe(args.vehicles, args.steps)
-    from harness.runner.kernels import kernel_fingerprint
 
     print("kernels:", json.dumps(kernel_fingerprint(), sort_keys=True))
     for name, value in digests.items():

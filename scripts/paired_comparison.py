@@ -166,11 +166,15 @@ def scores(run_dirs: list[Path], metric: str) -> dict[tuple[str, int], float]:
 
 
 def kernels(run_dirs: list[Path]) -> dict[tuple[str, int], str]:
-    """(route id, repetition) -> the record's whole kernel fingerprint as canonical JSON, ''
-    where the record names none (written before ``extras["kernels"]``)."""
+    """(route id, repetition) -> the part of the record's kernel fingerprint by which
+    records may differ (``harness.runner.kernels.kernel_key``: all of it, or for portable
+    kernels all but the CPU) as canonical JSON, '' where the record names none (written
+    before ``extras["kernels"]``)."""
+    from harness.runner.kernels import kernel_key
     from metrics.io import read_run
 
-    return {(r.route_id, r.repetition): json.dumps(r.extras["kernels"], sort_keys=True)
+    return {(r.route_id, r.repetition): json.dumps(kernel_key(r.extras["kernels"]),
+                                                   sort_keys=True)
             if isinstance(r.extras.get("kernels"), dict) else ""
             for d in run_dirs for r in read_run(d)[0]}
 

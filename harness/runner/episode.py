@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.api import AutonomousAgent, Track, validate_predictions
-from harness.runner.kernels import kernel_fingerprint
+from harness.runner.kernels import KernelMode, kernel_fingerprint
 from harness.runner.plan import polyline_length
 from harness.runner.samples import Samples
 from harness.runner.watchdog import StepTimeout, Watchdog
@@ -64,6 +64,7 @@ class EpisodeConfig:
         max_game_s: a safety stop: a route still running after this much simulation time
             ends as ``Failed - Simulation crashed`` (every profile's route timeout ends
             routes long before; reaching it means a criteria bug).
+        kernels: which kernels torch runs in the workers (``--kernels``, :class:`KernelMode`).
     """
 
     agent: str
@@ -77,6 +78,7 @@ class EpisodeConfig:
     world: WorldConfig = field(default_factory=WorldConfig)
     progress_period_s: float = 0.5
     max_game_s: float = 3600.0
+    kernels: KernelMode = KernelMode.NATIVE
 
 
 @dataclass(frozen=True)
@@ -121,8 +123,7 @@ class _Abort(Exception):
 
     def __init__(self, status: RouteStatus, message: str):
         super().__init__(message)
-        self.status = status
-        self.message = message
+        self.status, self.message = status, message
 
 
 class _RouteLog:
@@ -151,8 +152,7 @@ def failed_result(task: EpisodeTask, status: RouteStatus, message: str,
         route_id=r.route_id, repetition=task.repetition, status=status, events=(),
         route_completion=0.0, route_length_m=polyline_length(r.keypoints),
         duration_game_s=0.0, duration_system_s=wall_s, town=r.town, weather=r.weather,
-        daytime=r.daytime,
-        extras={"failure": message, "scenario_count": len(r.scenarios)},
+        daytime=r.daytime, extras={"failure": message, "scenario_count": len(r.scenarios)},
     )
 
 

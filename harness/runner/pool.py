@@ -12,7 +12,9 @@ parent stops them when it is interrupted.
 
 Every worker (process or Ray task) caps its native thread pools at ``native_threads``
 (:mod:`harness.runner.threads`) before it runs a record, so that N workers on N cores do not
-contend for cores inside BLAS and OpenCV calls.
+contend for cores inside BLAS and OpenCV calls, and checks the run's kernel mode
+(:func:`harness.runner.kernels.enter_kernels`); a worker that cannot run them fails each of
+its records with the reason.
 
 Ray backend: one Ray task per record (``max_retries`` = one retry on a worker death), on a
 local Ray started with ``num_cpus = workers`` or on the cluster at ``ray_address``.
@@ -38,6 +40,7 @@ from harness.runner.episode import (
     failed_result,
     run_episode,
 )
+from harness.runner.kernels import PORTABLE_ENV, KernelMode, enter_kernels
 from harness.runner.threads import limit_native_threads
 from metrics.records import RouteResult, RouteStatus
 
@@ -110,6 +113,12 @@ def _worker_main(conn: Connection, work_fn: WorkFn, config: EpisodeConfig,
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if threads is not None:
         limit_native_threads(threads)
+    try:
+        enter_kernels(config.kernels)
+    except Exception as e:  # every task of this worker fails with the reason
+        refusal = f"worker set-up failed: {type(e).__name__}: {e}"
+    else:
+        refusal = None
     while True:
         try:
             task = conn.recv()
@@ -117,7 +126,8 @@ def _worker_main(conn: Connection, work_fn: WorkFn, config: EpisodeConfig,
             return
         if task is None:
             return
-        result = _guarded(work_fn, task, config, lambda p: conn.send(("progress", p)))
+        result = (_crash(task, refusal) if refusal else
+                  _guarded(work_fn, task, config, lambda p: conn.send(("progress", p))))
         conn.send(("result", result))
 
 
@@ -252,6 +262,10 @@ def _ray_task(work_fn: WorkFn, task: EpisodeTask, config: EpisodeConfig,
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if threads is not None:
         limit_native_threads(threads)
+    try:
+        enter_kernels(config.kernels)
+    except Exception as e:
+        return _crash(task, f"worker set-up failed: {type(e).__name__}: {e}")
     return _guarded(work_fn, task, config, None)
 
 
@@ -264,6 +278,8 @@ def _run_ray(tasks: list[EpisodeTask], pool: PoolConfig, config: EpisodeConfig,
         kwargs = {"include_dashboard": False, "log_to_driver": False}
         if pool.ray_address is None:
             kwargs["num_cpus"] = pool.workers
+        if config.kernels is KernelMode.PORTABLE:  # for workers of a cluster too
+            kwargs["runtime_env"] = {"env_vars": dict(PORTABLE_ENV)}
         ray.init(address=pool.ray_address, **kwargs)
         started = True
     refs: dict = {}

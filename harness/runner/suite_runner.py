@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.runner.episode import EpisodeConfig, EpisodeProgress, EpisodeTask, run_episode
+from harness.runner.kernels import KernelMode, select_kernels
 from harness.runner.pool import PoolConfig, WorkFn, run_tasks
 from metrics.io import LeaderboardFormatError, read_run, write_run
 from metrics.io.atomic import atomic_write_text
@@ -88,14 +89,15 @@ def run_identity(spec: RunSpec) -> dict[str, Any]:
     """Everything the records of ``spec`` depend on (not workers or backend, which
     change nothing): suite, route ids, a hash of the route specs, repetitions (which a
     resume may raise, never lower), profile, agent, agent config (the path as given and a
-    hash of the file's bytes), seed offset and step timeout."""
+    hash of the file's bytes), seed offset, step timeout and kernel mode."""
     e = spec.episode
     return {"suite": spec.suite.name, "route_ids": list(spec.suite.route_ids()),
             "routes_sha256": _routes_sha256(spec.suite.routes),
             "repetitions": spec.repetitions, "profile": spec.profile, "agent": e.agent,
             "agent_config": e.agent_config,
             "agent_config_sha256": _file_sha256(e.agent_config),
-            "seed_offset": e.seed_offset, "step_timeout_s": e.step_timeout_s}
+            "seed_offset": e.seed_offset, "step_timeout_s": e.step_timeout_s,
+            "kernels": e.kernels.value}
 
 
 def _routes_sha256(routes: tuple[RouteSpec, ...] | list[RouteSpec]) -> str:
@@ -143,6 +145,8 @@ def _differs(key: str, theirs: dict[str, Any], ours: dict[str, Any]) -> bool:
         return False
     if key == "agent_config_sha256" and "agent_config_sha256" not in theirs:
         return False
+    if key == "kernels":  # written since --kernels; runs before it ran native kernels
+        return theirs.get(key, KernelMode.NATIVE.value) != ours[key]
     return theirs.get(key) != ours[key]
 
 
@@ -262,10 +266,13 @@ def run_suite(spec: RunSpec,
 
     Raises:
         ResumeError: ``spec.resume`` and ``out_dir`` holds a different run.
+        KernelModeError: ``spec.episode.kernels`` cannot run here
+            (:func:`harness.runner.kernels.select_kernels`).
     """
     if spec.episode.profile != spec.profile:
         raise ValueError(f"episode profile {spec.episode.profile!r} != run profile "
                          f"{spec.profile!r}")
+    select_kernels(spec.episode.kernels)
     tasks = plan_tasks(spec.suite, spec.repetitions)
     adds_routes = _check_identity(spec) if spec.resume else False
     kept = _resumed(spec, tasks, adds_routes) if spec.resume else {}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -100,6 +101,7 @@ def test_unwritable_out_dir_leaves_nothing_behind(capsys, files):
     (["--fail-under", "120"], "--fail-under"),
     (["--backend", "slurm"], "--backend"),
     (["--ray-address", "auto"], "--ray-address needs --backend ray"),
+    (["--kernels", "fast"], "argument --kernels: invalid choice: 'fast'"),
     (["--resume"], "--resume needs --out DIR"),
     (["--agent-config", "/no/such/config.yaml"], "--agent-config /no/such/config.yaml"),
 ])
@@ -113,6 +115,20 @@ def test_missing_source_and_both_sources(capsys, files):
         ["--agent", files["agent"]], capsys)
     assert "not allowed with argument" in _fails(
         ["--suite", "smoke", "--routes", files["routes"], "--agent", files["agent"]], capsys)
+
+
+def test_portable_kernels_that_cannot_run_are_bad_input_and_leave_nothing(capsys, files,
+                                                                           monkeypatch):
+    from harness.runner import kernels
+
+    monkeypatch.setattr(kernels, "portable_problem", lambda: None)  # any CPU
+    monkeypatch.setenv("MKL_CBWR", "AUTO")
+    out = files["tmp"] / "run"
+    err = _fails(["--routes", files["routes"], "--agent", files["agent"], "--kernels",
+                  "portable", "--out", str(out)], capsys)
+    assert err == ("ib-eval: error: --kernels portable sets MKL_CBWR=COMPATIBLE,STRICT, but "
+                   "MKL_CBWR=AUTO is set; unset it")
+    assert not out.exists() and kernels._mode is kernels.KernelMode.NATIVE
 
 
 def test_existing_run_needs_resume(capsys, files):
@@ -309,3 +325,26 @@ def test_resume_says_so_when_kept_records_came_from_other_kernels(tmp_path, file
     err = capsys.readouterr().err
     assert "ib-eval: note: 1 of 3 driven records are not known to come from this" in err
     assert "(1 name others, 0 name none)" in err
+
+
+def test_a_portable_run_names_its_kernels_and_resumes_only_as_portable(tmp_path, files):
+    from harness.runner.kernels import PORTABLE_ENV, portable_problem
+
+    if (problem := portable_problem()) is not None:
+        pytest.skip(problem)
+    out = tmp_path / "run"
+    exe = Path(sys.executable).parent / "ib-eval"
+    env = {k: v for k, v in os.environ.items() if k not in PORTABLE_ENV}
+    argv = [str(exe), "--routes", files["routes"], "--agent", f"{FAULTS}:Straight", "--quiet",
+            "--out", str(out)]
+    proc = subprocess.run(argv + ["--kernels", "portable"], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((out / "ib-eval.json").read_text())["kernels"] == "portable"
+    fp = _records(out)[0]["extras"]["kernels"]
+    assert fp["mode"] == "portable" and {k: fp["env"][k] for k in PORTABLE_ENV} == PORTABLE_ENV
+    proc = subprocess.run(argv + ["--resume"], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().endswith("was run with other kernels; use the same options or "
+                                        "another --out")

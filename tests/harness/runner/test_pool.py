@@ -8,6 +8,7 @@ import time
 import pytest
 
 from harness.runner.episode import EpisodeConfig, EpisodeProgress, EpisodeTask
+from harness.runner.kernels import PORTABLE_ENV, KernelMode
 from harness.runner.pool import Backend, PoolConfig, run_tasks
 from metrics.records import RouteResult, RouteStatus
 from routes.spec import RouteSpec
@@ -95,6 +96,20 @@ def test_worker_death_twice_is_simulation_crashed_and_suite_goes_on():
     assert crashed.route_completion == 0.0
     assert crashed.route_length_m == pytest.approx(50.0)  # keypoint polyline 3-4-5
     assert got[(0, 0)].status is RouteStatus.COMPLETED
+
+
+def test_a_worker_without_the_runs_kernels_fails_each_record_with_the_reason(monkeypatch):
+    for key in PORTABLE_ENV:  # as a worker started outside select_kernels' process
+        monkeypatch.delenv(key, raising=False)
+    got: dict = {}
+    run_tasks(_tasks(2), EpisodeConfig(agent="unused", kernels=KernelMode.PORTABLE), TWO,
+              lambda t, r: got.setdefault(t.key, r), work_fn=_ok)
+    assert sorted(got) == [(0, 0), (1, 0)]
+    for r in got.values():
+        assert r.status is RouteStatus.SIMULATION_CRASHED
+        assert r.extras["failure"] == ("worker set-up failed: KernelModeError: portable "
+                                       "kernels: this worker lacks ATEN_CPU_CAPABILITY, "
+                                       "MKL_CBWR (start it from select_kernels' process)")
 
 
 def test_worker_death_once_is_retried(tmp_path, monkeypatch):

@@ -245,3 +245,16 @@ def test_resume_of_an_identity_without_the_hash_compares_the_path(tmp_path):
     moved.write_text("{}\n")
     with pytest.raises(ResumeError, match="was run with other agent_config;"):
         run_suite(_with_config(out, moved, resume=True), work_fn=fake_work)
+
+
+def test_resume_refuses_other_kernels_and_reads_an_identity_without_them_as_native(tmp_path):
+    run_suite(_spec(tmp_path), work_fn=fake_work)
+    path = tmp_path / "ib-eval.json"
+    stored = json.loads(path.read_text())
+    assert stored["kernels"] == "native"
+    del stored["kernels"]  # as ib-eval wrote it before --kernels
+    path.write_text(json.dumps(stored))
+    assert run_suite(_spec(tmp_path, resume=True), work_fn=fake_work).kept == 8
+    path.write_text(json.dumps({**stored, "kernels": "portable"}))
+    with pytest.raises(ResumeError, match="was run with other kernels;"):
+        run_suite(_spec(tmp_path, resume=True), work_fn=fake_work)
