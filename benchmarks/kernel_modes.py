@@ -67,7 +67,10 @@ def one_round(args: argparse.Namespace) -> dict:
 def run_mode(mode: KernelMode, argv: list[str]) -> dict:
     """One round of ``mode`` in a subprocess of this script."""
     out = subprocess.run([sys.executable, __file__, *argv, "--one-round", mode.value],
-                         check=True, capture_output=True, text=True)
+                         capture_output=True, text=True)
+    if out.returncode != 0:
+        last = (out.stderr.strip().splitlines() or ["(no output)"])[-1]
+        raise SystemExit(f"kernel_modes: the {mode.value} round failed: {last}")
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 

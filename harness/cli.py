@@ -106,8 +106,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wall-time limit of one run_step, s (default 10)")
     p.add_argument("--kernels", choices=[m.value for m in KernelMode], default="native",
                    help="torch's kernels: native (this CPU's fastest; records repeat on this "
-                        "machine) or portable (the same on any x86-64 CPU with AVX2, slower; "
-                        "docs/results.md, 'Determinism')")
+                        "machine) or portable (meant to be the same on any x86-64 CPU with "
+                        "AVX2; slower; docs/results.md, 'Determinism')")
     p.add_argument("--fail-under", type=_ds, metavar="DS",
                    help="exit 1 when the mean DS is below DS")
     p.add_argument("--junit", metavar="FILE", help="write JUnit XML, one case per record")

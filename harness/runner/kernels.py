@@ -9,10 +9,10 @@ record carries :func:`kernel_fingerprint` in ``extras["kernels"]``, and records 
 fingerprints differ are not expected to match bit for bit (``scripts/paired_comparison.py``
 says so when it pairs them). Measured with ``scripts/kernel_probe.py``.
 
-``--kernels portable`` (:class:`KernelMode`) pins the kernels that the CPU would choose:
-ATen's AVX2 kernels, MKL's COMPATIBLE branch in strict mode, and no oneDNN. A run chooses
-it in its parent before torch runs (:func:`select_kernels`), and every worker checks it
-before its first record (:func:`enter_kernels`). Records driven so carry ``"mode":
+``--kernels portable`` (:class:`KernelMode`) pins torch's kernels instead of letting the CPU
+choose them: ATen's AVX2 kernels, MKL's COMPATIBLE branch in strict mode, and no oneDNN. A
+run chooses it in its parent before torch runs (:func:`select_kernels`), and every worker
+checks it before its first record (:func:`enter_kernels`). Records driven so carry ``"mode":
 "portable"``, and the tools compare them without the CPU's name and flags
 (:func:`kernel_key`). What was verified, and on what, is in docs/results.md
 ("Determinism").
@@ -113,8 +113,9 @@ class KernelMode(enum.Enum):
     """The ones torch, MKL and oneDNN pick for this CPU: the fastest; records repeat on this
     machine's kernels only."""
     PORTABLE = "portable"
-    """:data:`PORTABLE_ENV` and oneDNN off, the same on every x86-64 CPU with AVX2 and FMA;
-    slower (docs/performance.md)."""
+    """:data:`PORTABLE_ENV` and oneDNN off, meant to be the same on every x86-64 CPU with
+    AVX2 and FMA (checked on one machine against an emulated AVX2 CPU); slower
+    (docs/performance.md)."""
 
 
 PORTABLE_ENV = {"ATEN_CPU_CAPABILITY": "avx2", "MKL_CBWR": "COMPATIBLE,STRICT"}
@@ -234,7 +235,8 @@ def enter_kernels(mode: KernelMode) -> None:
 def kernel_key(fingerprint: dict[str, Any]) -> dict[str, Any]:
     """The part of a :func:`kernel_fingerprint` by which records may differ: all of it for
     native kernels; for portable ones, all but the CPU's name and flags and the kernel
-    variables other than :data:`PORTABLE_ENV` (which those kernels do not read)."""
+    variables other than :data:`PORTABLE_ENV` (portable records did not change under those
+    in the checks of docs/results.md, "Determinism")."""
     if fingerprint.get("mode") != KernelMode.PORTABLE.value:
         return dict(fingerprint)
     key = {k: v for k, v in fingerprint.items() if k not in ("cpu", "simd")}
