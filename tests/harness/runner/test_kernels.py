@@ -234,3 +234,28 @@ def test_native_model_outputs_move_when_an_avx2_cpu_is_emulated():
     """The control of the test above: the emulation is a real change of kernels."""
     code = MODEL_DIGEST.format(mode="native")
     assert _fresh(code) != _fresh(code, {**EMULATED_AVX2_CPU, "ATEN_CPU_CAPABILITY": "avx2"})
+
+
+CLOSED_LOOP_DIGEST = """
+    import hashlib, json
+    from harness.runner.episode import EpisodeConfig, EpisodeTask, run_episode
+    from harness.runner.kernels import KernelMode, enter_kernels, select_kernels
+    from metrics.io.leaderboard_json import result_to_json
+    from routes import load_suite
+    select_kernels(KernelMode.PORTABLE)
+    enter_kernels(KernelMode.PORTABLE)
+    route = load_suite("smoke").routes[0]
+    config = EpisodeConfig(agent="interactionnet", profile="lb1", max_game_s=7.0,
+                           kernels=KernelMode.PORTABLE)
+    r = run_episode(EpisodeTask(0, 0, route), config)
+    assert r.extras["summary"]["n_predictions"] > 0, r.extras
+    text = json.dumps(result_to_json(r.reproducible_part()), sort_keys=True)
+    print(hashlib.sha256(text.encode()).hexdigest())
+"""
+
+
+@pytest.mark.skipif(NO_PORTABLE is not None, reason=str(NO_PORTABLE))
+def test_portable_closed_loop_record_does_not_move_when_an_avx2_cpu_is_emulated():
+    """The shipped sensor agent's first 7 s of smoke route 0 (world, sensors, model and
+    controller, with traffic): the same record under the emulation."""
+    assert _fresh(CLOSED_LOOP_DIGEST) == _fresh(CLOSED_LOOP_DIGEST, EMULATED_AVX2_CPU)
