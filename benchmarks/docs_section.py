@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -46,3 +47,33 @@ def record_end(status: RouteStatus, game_s: float, cut_s: float) -> str:
     if status is RouteStatus.SIMULATION_CRASHED and game_s >= cut_s - 1e-6:
         return f"cut at {cut_s:g} game s"
     return status.value
+
+
+def add_record_args(p: argparse.ArgumentParser, doc: Path, routes: list[int], workers: int,
+                    game_s: float) -> None:
+    """The options of a benchmark that drives a few records of a suite in rounds: the suite,
+    its ``--routes`` (indices, one record each), the agent, ``--workers``, the cut at
+    ``--game-s``, ``--rounds``, and the docs file (``--out``, ``--no-write``)."""
+    p.add_argument("--suite", default="longest6-like")
+    p.add_argument("--routes", type=int, nargs="+", default=routes,
+                   help="route indices in the suite, one record each")
+    p.add_argument("--agent", default="interactionnet")
+    p.add_argument("--agent-config", default=None)
+    p.add_argument("--workers", type=int, default=workers)
+    p.add_argument("--game-s", type=float, default=game_s)
+    p.add_argument("--rounds", type=int, default=3)
+    p.add_argument("--out", type=Path, default=doc, help="docs file to write the section to")
+    p.add_argument("--no-write", action="store_true")
+
+
+def record_routes(p: argparse.ArgumentParser, args: argparse.Namespace) -> list:
+    """The suite's routes, after checking the options of :func:`add_record_args` (a bad one
+    exits through ``p.error``)."""
+    from routes import load_suite
+
+    routes = load_suite(args.suite).routes
+    if (not all(0 <= i < len(routes) for i in args.routes) or args.game_s <= 0
+            or args.rounds < 1 or args.workers < 1):
+        p.error(f"--routes must be in 0..{len(routes) - 1}, --game-s > 0, --rounds >= 1 "
+                "and --workers >= 1")
+    return list(routes)

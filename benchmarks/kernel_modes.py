@@ -27,7 +27,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from docs_section import command_line, publish, record_end  # noqa: E402
+from docs_section import (  # noqa: E402
+    add_record_args,
+    command_line,
+    publish,
+    record_end,
+    record_routes,
+)
 
 from harness.runner.episode import EpisodeConfig, EpisodeTask  # noqa: E402
 from harness.runner.kernels import KernelMode, select_kernels  # noqa: E402
@@ -92,23 +98,10 @@ def main(argv: list[str] | None = None) -> int:
     """Run both modes ``--rounds`` times, print and record the medians."""
     argv = list(sys.argv[1:] if argv is None else argv)
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--suite", default="longest6-like")
-    p.add_argument("--routes", type=int, nargs="+", default=[0],
-                   help="route indices in the suite, one record each")
-    p.add_argument("--agent", default="interactionnet")
-    p.add_argument("--agent-config", default=None)
-    p.add_argument("--workers", type=int, default=1)
-    p.add_argument("--game-s", type=float, default=60.0)
-    p.add_argument("--rounds", type=int, default=3)
-    p.add_argument("--out", type=Path, default=DOC, help="docs file to write the section to")
-    p.add_argument("--no-write", action="store_true")
+    add_record_args(p, DOC, routes=[0], workers=1, game_s=60.0)
     p.add_argument("--one-round", choices=[m.value for m in MODES], help=argparse.SUPPRESS)
     args = p.parse_args(argv)
-    routes = load_suite(args.suite).routes
-    if (not all(0 <= i < len(routes) for i in args.routes) or args.game_s <= 0
-            or args.rounds < 1 or args.workers < 1):
-        p.error(f"--routes must be in 0..{len(routes) - 1}, --game-s > 0, --rounds >= 1 "
-                "and --workers >= 1")
+    routes = record_routes(p, args)
     if args.one_round:
         print(json.dumps(one_round(args)))
         return 0

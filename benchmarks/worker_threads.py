@@ -27,12 +27,17 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from docs_section import command_line, publish, record_end  # noqa: E402
+from docs_section import (  # noqa: E402
+    add_record_args,
+    command_line,
+    publish,
+    record_end,
+    record_routes,
+)
 
 from harness.runner.episode import EpisodeConfig, EpisodeTask  # noqa: E402
 from harness.runner.pool import PoolConfig, run_tasks  # noqa: E402
 from metrics.records import RouteResult  # noqa: E402
-from routes import load_suite  # noqa: E402
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "performance.md"
 BEGIN, END = "<!-- worker_threads:begin -->", "<!-- worker_threads:end -->"
@@ -83,22 +88,9 @@ def table(rounds: list[list[Round]]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     """Run both variants ``--rounds`` times, print and record the medians."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--suite", default="longest6-like")
-    p.add_argument("--routes", type=int, nargs="+", default=[0, 1],
-                   help="route indices in the suite, one record each")
-    p.add_argument("--agent", default="interactionnet")
-    p.add_argument("--agent-config", default=None)
-    p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--game-s", type=float, default=120.0)
-    p.add_argument("--rounds", type=int, default=3)
-    p.add_argument("--out", type=Path, default=DOC, help="docs file to write the section to")
-    p.add_argument("--no-write", action="store_true")
+    add_record_args(p, DOC, routes=[0, 1], workers=2, game_s=120.0)
     args = p.parse_args(argv)
-    routes = load_suite(args.suite).routes
-    if (not all(0 <= i < len(routes) for i in args.routes) or args.game_s <= 0
-            or args.rounds < 1 or args.workers < 1):
-        p.error(f"--routes must be in 0..{len(routes) - 1}, --game-s > 0, --rounds >= 1 "
-                "and --workers >= 1")
+    routes = record_routes(p, args)
     tasks = [EpisodeTask(i, 0, routes[i]) for i in args.routes]
     config = EpisodeConfig(agent=args.agent, agent_config=args.agent_config,
                            max_game_s=args.game_s)
