@@ -27,13 +27,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from docs_section import (  # noqa: E402
-    add_record_args,
-    command_line,
-    publish,
-    record_end,
-    record_routes,
-)
+from docs_section import add_record_args, command_line, publish, record_end, record_routes  # noqa: E402
 
 from harness.runner.episode import EpisodeConfig, EpisodeTask  # noqa: E402
 from harness.runner.kernels import KernelMode, select_kernels  # noqa: E402
