@@ -3,8 +3,10 @@ refuses, and that its model outputs do not move when another CPU is emulated."""
 
 from __future__ import annotations
 
+import functools
 import json
 import os
+import platform
 import subprocess
 import sys
 import textwrap
@@ -254,8 +256,36 @@ CLOSED_LOOP_DIGEST = """
 """
 
 
+@functools.cache
+def _closed_loop_digest() -> str:
+    return _fresh(CLOSED_LOOP_DIGEST)
+
+
 @pytest.mark.skipif(NO_PORTABLE is not None, reason=str(NO_PORTABLE))
 def test_portable_closed_loop_record_does_not_move_when_an_avx2_cpu_is_emulated():
     """The shipped sensor agent's first 7 s of smoke route 0 (world, sensors, model and
     controller, with traffic): the same record under the emulation."""
-    assert _fresh(CLOSED_LOOP_DIGEST) == _fresh(CLOSED_LOOP_DIGEST, EMULATED_AVX2_CPU)
+    assert _closed_loop_digest() == _fresh(CLOSED_LOOP_DIGEST, EMULATED_AVX2_CPU)
+
+
+RECORDED = {"digest": "69917ceb3e3d03f3d99aa82ae87ec00615cfa347f92cb5c23d3af78f65fbd7a8",
+            "numpy": "2.4.6", "torch": "2.13.0+cpu", "opencv-python-headless": "5.1.0.95",
+            "glibc": "2.36", "on": "AMD EPYC (AVX-512), 2026-12-25"}
+"""The digest above as it was on the machine named in ``on``, with these library versions.
+On another CPU with the same versions it must be the same: that is the portable mode's
+claim, and this test checks it wherever it runs (CI included). If the code changed what the
+agent or the world does, the digest changes everywhere: put the new one here."""
+
+
+@pytest.mark.skipif(NO_PORTABLE is not None, reason=str(NO_PORTABLE))
+def test_portable_closed_loop_record_is_the_one_recorded_on_another_machine():
+    here = {"numpy": metadata.version("numpy"), "torch": metadata.version("torch"),
+            "opencv-python-headless": metadata.version("opencv-python-headless"),
+            "glibc": platform.libc_ver()[1]}
+    other = {k: (v, RECORDED[k]) for k, v in here.items() if v != RECORDED[k]}
+    if other:
+        pytest.skip(f"the recorded digest is of other versions (here, recorded): {other}")
+    cpu, flags = kernels.cpu_info()
+    assert _closed_loop_digest() == RECORDED["digest"], (
+        f"portable kernels on {cpu} ({simd_level(flags)}) drove another record than on "
+        f"{RECORDED['on']}, with the same library versions")
