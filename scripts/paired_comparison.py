@@ -48,6 +48,7 @@ written before the field name none, and two such sides print no line.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import sys
@@ -171,12 +172,20 @@ def kernels(run_dirs: list[Path]) -> dict[tuple[str, int], str]:
     kernels all but the CPU) as canonical JSON, '' where the record names none (written
     before ``extras["kernels"]``)."""
     from harness.runner.kernels import kernel_key
-    from metrics.io import read_run
 
     return {(r.route_id, r.repetition): json.dumps(kernel_key(r.extras["kernels"]),
                                                    sort_keys=True)
             if isinstance(r.extras.get("kernels"), dict) else ""
-            for d in run_dirs for r in read_run(d)[0]}
+            for d in run_dirs for r in _read(d)[0]}
+
+
+@functools.cache
+def _read(run_dir: Path):
+    """``metrics.io.read_run`` of a run directory, once per directory (the scores and the
+    kernels both read it)."""
+    from metrics.io import read_run
+
+    return read_run(run_dir)
 
 
 def _label(fingerprint_json: str) -> str:
@@ -233,7 +242,6 @@ def _same_options(a: Path, b: Path) -> None:
 def _scores_of(run_dir: Path, metric: str
                ) -> tuple[tuple[str, str, str], dict[tuple[str, int], float]]:
     """((agent, suite, profile), the metric by (route id, repetition)) of one run directory."""
-    from metrics.io import read_run
     from metrics.scoring import score_result
 
     def value(scored) -> float:
@@ -243,13 +251,14 @@ def _scores_of(run_dir: Path, metric: str
             return float(scored.offlane_m)
         return float(dict(scored.counts).get(metric, 0))
 
-    results, meta = read_run(run_dir)
+    results, meta = _read(run_dir)
     return (meta.agent, meta.suite, meta.profile), {
         (r.route_id, r.repetition): value(score_result(r, meta.profile)) for r in results}
 
 
 def main(argv: list[str] | None = None) -> int:
     """Print the paired differences against ``--base``."""
+    _read.cache_clear()  # each call reads the directories as they are now
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("suite_dir", type=Path, help="a directory of run directories, one per agent")
     p.add_argument("--base", required=True, help="the agent (run directory name) to compare to")

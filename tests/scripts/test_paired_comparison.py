@@ -245,3 +245,19 @@ def test_kernels_line_compares_the_whole_fingerprint_not_its_short_name(tmp_path
     path.write_text(json.dumps(data))
     assert pc.main([str(tmp_path), "--base", "a"]) == 0
     assert "kernels: 1 of 1 pairs not known to share" in capsys.readouterr().out
+
+
+def test_each_run_directory_is_read_once_per_call_and_afresh_by_the_next(tmp_path, capsys,
+                                                                          monkeypatch):
+    import metrics.io
+
+    _run(tmp_path / "a", "a", {("0", 0): 50.0})
+    _run(tmp_path / "b", "b", {("0", 0): 60.0})
+    reads: list[Path] = []
+    real = metrics.io.read_run
+    monkeypatch.setattr(metrics.io, "read_run", lambda d: reads.append(d) or real(d))
+    assert pc.main([str(tmp_path), "--base", "a", "--metric", "rc"]) == 0
+    assert sorted(p.name for p in reads) == ["a", "b"]  # scores and kernels share the read
+    _run(tmp_path / "b", "b", {("0", 0): 70.0})  # the directory changes between calls
+    assert pc.main([str(tmp_path), "--base", "a", "--metric", "rc"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1].split()[4] == "+20.00"
