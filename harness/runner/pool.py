@@ -96,6 +96,15 @@ def _crash(task: EpisodeTask, why: str) -> RouteResult:
     return failed_result(task, RouteStatus.SIMULATION_CRASHED, why)
 
 
+def _kernel_refusal(config: EpisodeConfig) -> str | None:
+    """Why this worker cannot run the run's kernels (:func:`enter_kernels`), or None."""
+    try:
+        enter_kernels(config.kernels)
+    except Exception as e:
+        return f"worker set-up failed: {type(e).__name__}: {e}"
+    return None
+
+
 def _guarded(work_fn: WorkFn, task: EpisodeTask, config: EpisodeConfig,
              report: ReportFn | None) -> RouteResult:
     """``work_fn`` with an internal error turned into a crashed record."""
@@ -113,12 +122,7 @@ def _worker_main(conn: Connection, work_fn: WorkFn, config: EpisodeConfig,
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if threads is not None:
         limit_native_threads(threads)
-    try:
-        enter_kernels(config.kernels)
-    except Exception as e:  # every task of this worker fails with the reason
-        refusal = f"worker set-up failed: {type(e).__name__}: {e}"
-    else:
-        refusal = None
+    refusal = _kernel_refusal(config)  # if any, every task of this worker fails with it
     while True:
         try:
             task = conn.recv()
@@ -262,10 +266,8 @@ def _ray_task(work_fn: WorkFn, task: EpisodeTask, config: EpisodeConfig,
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if threads is not None:
         limit_native_threads(threads)
-    try:
-        enter_kernels(config.kernels)
-    except Exception as e:
-        return _crash(task, f"worker set-up failed: {type(e).__name__}: {e}")
+    if refusal := _kernel_refusal(config):
+        return _crash(task, refusal)
     return _guarded(work_fn, task, config, None)
 
 
