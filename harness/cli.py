@@ -27,10 +27,16 @@ from harness.runner.junit import FailOnError, parse_fail_on, write_junit
 from harness.runner.kernels import KernelMode, KernelModeError, mixed_kernels_note, select_kernels
 from harness.runner.pool import Backend, PoolConfig
 from harness.runner.progress import ProgressBar, summary_table
-from harness.runner.suite_runner import ResumeError, RunSpec, run_suite
+from harness.runner.suite_runner import (
+    RERUN_STATUSES,
+    ResumeError,
+    RunOutcome,
+    RunSpec,
+    run_suite,
+)
 from metrics.aggregate import global_scores
 from metrics.profiles import PROFILE_NAMES, UnknownProfileError, get_profile
-from metrics.records import EventKind
+from metrics.records import EventKind, RouteStatus
 from metrics.scoring import score_result
 from routes import list_suites, load_suite
 from routes.load import Suite, SuiteError, load_suite_file
@@ -96,6 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="continue the run in --out DIR from its results.json (with the same "
                         "options; --repetitions may grow and --route-ids may add routes: "
                         "only the new records are driven)")
+    p.add_argument("--rerun-crashed", action="store_true",
+                   help="with --resume: drive again the records that ended 'Failed - "
+                        "Simulation crashed' (the harness's failures, not the agent's)")
     p.add_argument("--seed", type=_nonnegative_int, default=0, metavar="S",
                    help="added to every route seed (repetition k: route seed + S + k)")
     p.add_argument("--route-ids", nargs="+", metavar="ID",
@@ -194,6 +203,8 @@ def _plan(argv: list[str] | None) -> _Plan:
         raise InputError(str(e)) from None
     if args.agent_config is not None and not Path(args.agent_config).exists():
         raise InputError(f"--agent-config {args.agent_config} does not exist")
+    if args.rerun_crashed and not args.resume:
+        raise InputError("--rerun-crashed needs --resume --out DIR, the run to mend")
     if args.ray_address and args.backend != Backend.RAY.value:
         raise InputError("--ray-address needs --backend ray")
     _validate_agent_setup(agent, args.agent_config)
@@ -212,7 +223,7 @@ def _plan(argv: list[str] | None) -> _Plan:
                       ray_address=args.ray_address)
     spec = RunSpec(suite=suite, agent_name=label, out_dir=out, profile=profile,
                    repetitions=args.repetitions, resume=args.resume, episode=episode,
-                   pool=pool)
+                   pool=pool, rerun_crashed=args.rerun_crashed)
     return _Plan(spec, junit, fail_on, args.fail_under, args.quiet)
 
 
@@ -243,6 +254,7 @@ def _run(plan: _Plan) -> int:
     print(summary_table(outcome.results, spec.profile, spec.total, len(spec.suite.routes)))
     if outcome.kept and (note := mixed_kernels_note(outcome.results)):
         print(f"{PROG}: note: {note}", file=sys.stderr)
+    _crash_notes(outcome, spec)
     if outcome.interrupted:
         print(f"{PROG}: interrupted; {len(outcome.results)}/{spec.total} records kept. "
               f"Continue with: --resume --out {spec.out_dir}", file=sys.stderr)
@@ -255,6 +267,22 @@ def _run(plan: _Plan) -> int:
                   file=sys.stderr)
             return 1
     return 0
+
+
+def _crash_notes(outcome: RunOutcome, spec: RunSpec) -> None:
+    """Say which records were driven again, and how to mend those that crashed."""
+    out = spec.out_dir
+    if outcome.rerun:
+        print(f"{PROG}: drove again {len(outcome.rerun)} crashed record(s): "
+              + ", ".join(outcome.rerun), file=sys.stderr)
+    elif spec.rerun_crashed:
+        print(f"{PROG}: --rerun-crashed: no kept record had crashed", file=sys.stderr)
+    crashed = [r.record_name for r in outcome.results if r.status in RERUN_STATUSES]
+    if crashed:
+        print(f"{PROG}: note: {len(crashed)} record(s) ended '"
+              f"{RouteStatus.SIMULATION_CRASHED.value}', a harness failure (each one's reason is "
+              f"its 'failure' in {out / 'results.json'}): {', '.join(crashed)}. To drive "
+              f"them again: --resume --rerun-crashed --out {out}", file=sys.stderr)
 
 
 def eval_main(argv: list[str] | None = None) -> int:

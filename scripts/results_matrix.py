@@ -5,7 +5,9 @@
 
 Each (suite, agent) pair is one ``ib-eval`` run in ``results/matrix/<suite>/<agent>/``
 (``--resume``d when it exists, so an interrupted matrix continues, and a run of fewer
-repetitions only drives the new ones). Then ``ib-report``
+repetitions only drives the new ones; with ``--rerun-crashed`` the resume also drives again
+the records that ended "Failed - Simulation crashed", which the run's line names until
+then). Then ``ib-report``
 merges every run directory under ``results/matrix`` into
 ``docs/results/leaderboard.{csv,md,png}``, and the markdown table is copied into
 ``docs/results.md`` between ``<!-- results:begin -->`` and ``<!-- results:end -->``,
@@ -34,6 +36,16 @@ BOARD = ROOT / "docs" / "results" / "leaderboard.csv"
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 
 
+def _crashed(out: Path) -> int:
+    """Records of ``out`` that ended in a status ``--rerun-crashed`` drives again."""
+    from harness.runner.suite_runner import RERUN_STATUSES
+    from metrics.io import read_run
+
+    if not (out / "results.json").is_file():
+        return 0
+    return sum(r.status in RERUN_STATUSES for r in read_run(out)[0])
+
+
 def _progress(out: Path) -> tuple[int, int]:
     """(records written, records expected) of the run directory ``out``; (0, 0) for none."""
     from metrics.io import read_run
@@ -51,7 +63,7 @@ def _finished(out: Path) -> bool:
     return 0 < total == done
 
 
-def _eval(suite: str, agent: str, reps: int, workers: int) -> dict:
+def _eval(suite: str, agent: str, reps: int, workers: int, rerun_crashed: bool) -> dict:
     """Drive (or resume) one run; returns its sitting for the log. Exit 130 (Ctrl-C or
     SIGTERM on ``ib-eval``) is a sitting too: the records so far stay, for a later resume."""
     out = MATRIX / suite / agent
@@ -60,6 +72,8 @@ def _eval(suite: str, agent: str, reps: int, workers: int) -> dict:
     kept, _ = _progress(out)
     if (out / "results.json").exists():
         cmd.append("--resume")
+        if rerun_crashed:
+            cmd.append("--rerun-crashed")
     code = _commit()
     start = time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT)
@@ -70,7 +84,7 @@ def _eval(suite: str, agent: str, reps: int, workers: int) -> dict:
 
     return {"run": f"{suite}/{agent}", "command": " ".join(_shown(c) for c in cmd),
             "code": code, "wall_s": round(time.perf_counter() - start, 1), "kept": kept,
-            "records": done, "total": total, "exit": proc.returncode,
+            "records": done, "total": total, "crashed": _crashed(out), "exit": proc.returncode,
             "date": time.strftime("%Y-%m-%d"), "kernels": kernel_fingerprint()}
 
 
@@ -89,6 +103,9 @@ def _summary(sittings: list[dict]) -> str:
     text += ")"
     if last["records"] < last["total"]:
         text += f"; {last['records']} of {last['total']} records so far, not in the table"
+    if crashed := last.get("crashed", 0):  # logged since --rerun-crashed
+        text += (f"; {crashed} record(s) 'Failed - Simulation crashed' (counted as driven; "
+                 "`--rerun-crashed` drives them again)")
     return text
 
 
@@ -138,13 +155,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repetitions", type=int, default=3)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--report-only", action="store_true", help="only rebuild the table")
+    p.add_argument("--rerun-crashed", action="store_true",
+                   help="resume with ib-eval --rerun-crashed: drive again the records that "
+                        "ended 'Failed - Simulation crashed'")
     args = p.parse_args(argv)
     log = MATRIX / "sittings.json"  # every ib-eval the matrix made, oldest first
     sittings = json.loads(log.read_text(encoding="utf-8")) if log.exists() else []
     interrupted = False
     todo = [] if args.report_only else itertools.product(args.suites, args.agents)
     for suite, agent in todo:
-        sitting = _eval(suite, agent, args.repetitions, args.workers)
+        sitting = _eval(suite, agent, args.repetitions, args.workers, args.rerun_crashed)
         sittings.append(sitting)
         log.write_text(json.dumps(sittings, indent=1) + "\n", encoding="utf-8")
         print(_summary([x for x in sittings if x["run"] == sitting["run"]]), flush=True)

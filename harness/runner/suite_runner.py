@@ -6,7 +6,8 @@ finished first. After each record the whole run directory is rewritten through
 moment leaves a valid ``results.json`` holding every record finished so far. ``--resume``
 reads it back: its records are kept, the missing ones are run, none is run twice. A resume
 may raise ``--repetitions`` and add ``--route-ids``; it never drops or changes a route.
-SIGINT stops the workers and keeps what finished.
+With ``rerun_crashed`` (``--rerun-crashed``), a resume drives again the kept records whose
+status is in :data:`RERUN_STATUSES`. SIGINT stops the workers and keeps what finished.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from harness.runner.kernels import KernelMode, select_kernels
 from harness.runner.pool import PoolConfig, WorkFn, run_tasks
 from metrics.io import LeaderboardFormatError, read_run, write_run
 from metrics.io.atomic import atomic_write_text
-from metrics.records import RouteResult
+from metrics.records import RouteResult, RouteStatus
 from routes.load import Suite
 from routes.spec import RouteSpec
 
@@ -32,6 +33,17 @@ from routes.spec import RouteSpec
 class ResumeError(ValueError):
     """``--resume`` on a directory that holds another run (one-line message)."""
 
+
+RERUN_STATUSES: frozenset[RouteStatus] = frozenset({RouteStatus.SIMULATION_CRASHED})
+"""Statuses that ``--resume --rerun-crashed`` drives again: the harness's own failures
+(a world, sensor or runner error, a worker that died twice, a worker that could not enter
+the run's kernels), not the agent's outcomes. Sources: carla_garage's
+``evaluate_routes_slurm.py`` resubmits routes whose status is "Failed - Simulation crashed"
+(and "Failed", "Failed - Agent couldn't be set up" and "Failed - Agent crashed", which on
+CARLA can come from the simulator's side); leaderboard-2.0's
+``RouteIndexer.validate_and_resume`` repeats a route whose entry crashed; transfuser#216
+advises deleting failed routes and resuming. Here an agent's crash, timeout or failed
+set-up is its own result on a deterministic simulator, so it stays a record."""
 
 IDENTITY_FILE = "ib-eval.json"
 """What a run's records depend on (:func:`run_identity`), written beside results.json;
@@ -49,6 +61,9 @@ class RunSpec:
         profile: the scoring profile of the run (criteria and scores).
         repetitions: repetitions per route, >= 1.
         resume: continue from ``out_dir/results.json``.
+        rerun_crashed: with ``resume``, drive again the kept records whose status is in
+            :data:`RERUN_STATUSES` (the new record replaces the old one; the record's log
+            file keeps both, as it is appended to).
         episode: how each record is driven (its ``profile`` must equal ``profile``).
         pool: workers and backend.
     """
@@ -61,6 +76,7 @@ class RunSpec:
     resume: bool
     episode: EpisodeConfig
     pool: PoolConfig
+    rerun_crashed: bool = False
 
     @property
     def total(self) -> int:
@@ -77,12 +93,14 @@ class RunOutcome:
         total: records the run should have.
         kept: records taken over from a resumed ``results.json``.
         interrupted: SIGINT stopped it before every record finished.
+        rerun: names of the kept records that ``rerun_crashed`` drove again, in order.
     """
 
     results: tuple[RouteResult, ...]
     total: int
     kept: int
     interrupted: bool
+    rerun: tuple[str, ...] = ()
 
 
 def run_identity(spec: RunSpec) -> dict[str, Any]:
@@ -269,6 +287,8 @@ def run_suite(spec: RunSpec,
         KernelModeError: ``spec.episode.kernels`` cannot run here
             (:func:`harness.runner.kernels.select_kernels`).
     """
+    if spec.rerun_crashed and not spec.resume:
+        raise ValueError("rerun_crashed needs resume")
     if spec.episode.profile != spec.profile:
         raise ValueError(f"episode profile {spec.episode.profile!r} != run profile "
                          f"{spec.profile!r}")
@@ -276,6 +296,9 @@ def run_suite(spec: RunSpec,
     tasks = plan_tasks(spec.suite, spec.repetitions)
     adds_routes = _check_identity(spec) if spec.resume else False
     kept = _resumed(spec, tasks, adds_routes) if spec.resume else {}
+    rerun = sorted(k for k, r in kept.items()
+                   if spec.rerun_crashed and r.status in RERUN_STATUSES)
+    rerun_names = tuple(kept.pop(k).record_name for k in rerun)
     todo = [t for t in tasks if t.key not in kept]
     writer = _Writer(spec, kept)
     writer.flush()  # a valid results.json from the start (progress [kept, total])
@@ -295,4 +318,4 @@ def run_suite(spec: RunSpec,
     except KeyboardInterrupt:
         interrupted = True
         writer.flush()
-    return RunOutcome(writer.ordered(), spec.total, len(kept), interrupted)
+    return RunOutcome(writer.ordered(), spec.total, len(kept), interrupted, rerun_names)

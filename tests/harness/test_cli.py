@@ -103,6 +103,7 @@ def test_unwritable_out_dir_leaves_nothing_behind(capsys, files):
     (["--ray-address", "auto"], "--ray-address needs --backend ray"),
     (["--kernels", "fast"], "argument --kernels: invalid choice: 'fast'"),
     (["--resume"], "--resume needs --out DIR"),
+    (["--rerun-crashed"], "--rerun-crashed needs --resume --out DIR"),
     (["--agent-config", "/no/such/config.yaml"], "--agent-config /no/such/config.yaml"),
 ])
 def test_bad_options(capsys, files, extra, match):
@@ -223,6 +224,31 @@ def test_a_dying_worker_is_retried_then_simulation_crashed(tmp_path):
     records = _records(out)
     assert [r["status"] for r in records] == ["Failed - Simulation crashed"] * 2
     assert all("2 attempt(s)" in r["extras"]["failure"] for r in records)
+
+
+def test_rerun_crashed_mends_the_crashed_records_of_a_run(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "run"
+    argv = ["--suite", "smoke", "--route-ids", "0,2", "--agent",
+            f"{FAULTS}:KillWorkerWhileFlagged", "--quiet", "--out", str(out)]
+    monkeypatch.setenv("IB_TEST_KILL_WORKER", "1")  # the workers inherit it
+    assert _run(argv) == 0
+    err = capsys.readouterr().err
+    assert "2 record(s) ended 'Failed - Simulation crashed'" in err
+    assert f"--resume --rerun-crashed --out {out}" in err
+    monkeypatch.delenv("IB_TEST_KILL_WORKER")
+    assert _run(argv + ["--resume"]) == 0  # a plain resume keeps them
+    assert [r["status"] for r in _records(out)] == ["Failed - Simulation crashed"] * 2
+    capsys.readouterr()
+    assert _run(argv + ["--resume", "--rerun-crashed"]) == 0
+    err = capsys.readouterr().err
+    assert ("drove again 2 crashed record(s): RouteScenario_0_rep0, RouteScenario_2_rep0"
+            in err) and "ended 'Failed" not in err
+    straight = tmp_path / "straight"
+    assert _run(["--suite", "smoke", "--route-ids", "0,2", "--agent", f"{FAULTS}:Straight",
+                 "--quiet", "--out", str(straight)]) == 0
+    assert _records(out) == _records(straight)  # the records a healthy run drives
+    assert _run(argv + ["--resume", "--rerun-crashed"]) == 0
+    assert "--rerun-crashed: no kept record had crashed" in capsys.readouterr().err
 
 
 def test_sigkill_mid_suite_then_resume(tmp_path):

@@ -124,11 +124,12 @@ def test_commit_names_the_code_and_flags_changes(tmp_path):
     assert rm._commit(tmp_path) == head + "+changes"
 
 
-def test_an_interrupted_run_is_logged_as_a_sitting_and_resumed_later(tmp_path, monkeypatch):
+def _fake_matrix(tmp_path, monkeypatch, body: str) -> tuple[Path, Path]:
+    """A matrix in ``tmp_path`` whose ib-eval is ``body`` (after the imports, with ``out``
+    the run directory); returns (matrix, doc)."""
     matrix, doc, bin_ = tmp_path / "results" / "matrix", tmp_path / "results.md", tmp_path / "b"
     bin_.mkdir()
     doc.write_text(f"# R\n{rm.BEGIN}\n{rm.END}\n")
-    # A stand-in ib-eval: one more record per call, of 2; exit 130 while any is missing.
     fake = bin_ / "ib-eval"
     fake.write_text(f"""#!{sys.executable}
 import sys
@@ -137,13 +138,7 @@ from pathlib import Path
 from metrics.io import read_run, write_run
 from metrics.records import RouteResult, RouteStatus
 out = Path(sys.argv[sys.argv.index("--out") + 1])
-n = len(read_run(out)[0]) + 1 if (out / "results.json").exists() else 1
-assert ("--resume" in sys.argv) == (n > 1)
-done = [RouteResult(str(i), 0, RouteStatus.COMPLETED, (), 100.0, 100.0, 1.0, 0.0, "town05",
-                    "Clear", "Noon") for i in range(n)]
-write_run(out, done, agent="x", suite="s", profile="lb1", repetitions=1, total_routes=2)
-sys.exit(0 if n == 2 else 130)
-""")
+""" + body)
     fake.chmod(0o755)
     (bin_ / "ib-report").symlink_to(rm.BIN / "ib-report")
     monkeypatch.setattr(rm, "BIN", bin_)
@@ -151,6 +146,19 @@ sys.exit(0 if n == 2 else 130)
     monkeypatch.setattr(rm, "DOC", doc)
     monkeypatch.setattr(rm, "BOARD", tmp_path / "board" / "leaderboard.csv")
     monkeypatch.setattr(rm, "_commit", lambda: "abc1234")
+    return matrix, doc
+
+
+def test_an_interrupted_run_is_logged_as_a_sitting_and_resumed_later(tmp_path, monkeypatch):
+    # A stand-in ib-eval: one more record per call, of 2; exit 130 while any is missing.
+    matrix, doc = _fake_matrix(tmp_path, monkeypatch, """
+n = len(read_run(out)[0]) + 1 if (out / "results.json").exists() else 1
+assert ("--resume" in sys.argv) == (n > 1)
+done = [RouteResult(str(i), 0, RouteStatus.COMPLETED, (), 100.0, 100.0, 1.0, 0.0, "town05",
+                    "Clear", "Noon") for i in range(n)]
+write_run(out, done, agent="x", suite="s", profile="lb1", repetitions=1, total_routes=2)
+sys.exit(0 if n == 2 else 130)
+""")
     argv = ["--suites", "s", "--agents", "x", "--repetitions", "1"]
     assert rm.main(argv) == 130  # nothing finished: no table yet
     assert "| x |" not in doc.read_text()
@@ -163,3 +171,26 @@ sys.exit(0 if n == 2 else 130)
     text = doc.read_text()
     assert "| x |" in text and "in 2 sittings (code abc1234, def5678)" in text
     assert "so far" not in text
+
+
+def test_crashed_records_are_named_and_rerun_only_when_asked(tmp_path, monkeypatch):
+    # A stand-in ib-eval: 2 records; the second crashed unless --rerun-crashed.
+    matrix, doc = _fake_matrix(tmp_path, monkeypatch, """
+crash = "--rerun-crashed" not in sys.argv
+assert not crash or "--resume" in sys.argv or not (out / "results.json").exists()
+done = [RouteResult(str(i), 0, RouteStatus.SIMULATION_CRASHED if crash and i else
+                    RouteStatus.COMPLETED, (), 100.0, 100.0, 1.0, 0.0, "town05", "Clear",
+                    "Noon") for i in range(2)]
+write_run(out, done, agent="x", suite="s", profile="lb1", repetitions=1, total_routes=2)
+""")
+    argv = ["--suites", "s", "--agents", "x", "--repetitions", "1"]
+    assert rm.main(argv) == 0
+    note = "1 record(s) 'Failed - Simulation crashed' (counted as driven"
+    assert note in doc.read_text()
+    assert rm.main(argv) == 0  # a plain resume keeps the crash
+    assert note in doc.read_text()
+    assert rm.main(argv + ["--rerun-crashed"]) == 0
+    log = json.loads((matrix / "sittings.json").read_text())
+    assert [x["crashed"] for x in log] == [1, 1, 0]
+    assert log[-1]["command"].endswith("--resume --rerun-crashed")
+    assert "Simulation crashed" not in doc.read_text()

@@ -82,6 +82,16 @@ class KillWorker(AutonomousAgent):
         os._exit(9)
 
 
+class KillWorkerWhileFlagged(AutonomousAgent):
+    """Takes its process down while ``IB_TEST_KILL_WORKER=1``, else drives as ``Straight``
+    (a harness failure that a rerun mends)."""
+
+    def run_step(self, input_data, timestamp):
+        if os.environ.get("IB_TEST_KILL_WORKER") == "1":
+            os._exit(9)
+        return VehicleControl(throttle=0.4)
+
+
 class SpeedReader(AutonomousAgent):
     """Declares a speedometer and GNSS; drives straight; checks what it gets."""
 

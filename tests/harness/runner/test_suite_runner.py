@@ -82,6 +82,37 @@ def test_resume_runs_only_the_missing_records(tmp_path):
     assert tuple(results) == outcome.results
 
 
+def test_rerun_crashed_drives_again_only_the_crashed_records(tmp_path):
+    spec = _spec(tmp_path)
+    tasks = plan_tasks(spec.suite, 2)
+    done = [fake_work(t, spec.episode, None) for t in tasks[:5]]
+    crashed = {1: RouteStatus.SIMULATION_CRASHED, 3: RouteStatus.AGENT_CRASHED,
+               4: RouteStatus.SIMULATION_CRASHED}
+    for i, status in crashed.items():
+        done[i] = replace(done[i], status=status, route_completion=0.0, extras={"failure": "x"})
+    write_run(tmp_path, done, agent="fake", suite="fake", profile="lb1", repetitions=2,
+              total_routes=8)
+    ran = []
+    kept_only = run_suite(replace(spec, resume=True),
+                          on_result=lambda task, result: ran.append(task.key),
+                          work_fn=fake_work)  # a plain resume keeps every crash
+    assert kept_only.rerun == () and sorted(ran) == [t.key for t in tasks[5:]]
+    assert [r.status for r in kept_only.results[:5]] == [d.status for d in done]
+    ran.clear()
+    outcome = run_suite(replace(spec, resume=True, rerun_crashed=True),
+                        on_result=lambda task, result: ran.append(task.key),
+                        work_fn=fake_work)
+    assert outcome.rerun == ("RouteScenario_r0_rep1", "RouteScenario_r2_rep0")
+    assert sorted(ran) == [tasks[1].key, tasks[4].key]
+    assert outcome.kept == 6  # 8 stored, 2 driven again
+    fresh = [fake_work(t, spec.episode, None) for t in tasks]
+    assert outcome.results[1] == fresh[1] and outcome.results[4] == fresh[4]
+    assert outcome.results[3].status is RouteStatus.AGENT_CRASHED  # the agent's own result
+    assert read_run(tmp_path)[0] == list(outcome.results)
+    with pytest.raises(ValueError, match="rerun_crashed needs resume"):
+        run_suite(replace(spec, rerun_crashed=True), work_fn=fake_work)
+
+
 def test_resume_refuses_another_run(tmp_path):
     write_run(tmp_path, [], agent="other", suite="fake", profile="lb1", repetitions=2,
               total_routes=8)
@@ -258,3 +289,4 @@ def test_resume_refuses_other_kernels_and_reads_an_identity_without_them_as_nati
     path.write_text(json.dumps({**stored, "kernels": "portable"}))
     with pytest.raises(ResumeError, match="was run with other kernels;"):
         run_suite(_spec(tmp_path, resume=True), work_fn=fake_work)
+
