@@ -34,6 +34,7 @@ from harness.runner.suite_runner import (
     RunSpec,
     run_suite,
 )
+from harness.world.config import WORLD_VERSIONS
 from metrics.aggregate import global_scores
 from metrics.profiles import PROFILE_NAMES, UnknownProfileError, get_profile
 from metrics.records import EventKind, RouteStatus
@@ -117,6 +118,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="torch's kernels: native (this CPU's fastest; records repeat on this "
                         "machine) or portable (meant to be the same on any x86-64 CPU with "
                         "AVX2; slower; docs/results.md, 'Determinism')")
+    p.add_argument("--world", choices=list(WORLD_VERSIONS), default="v1",
+                   help="the world's behaviour version: v1 (default) drove every committed "
+                        "row; v2 fixes two junction deadlocks of the background cars but is not "
+                        "ready to score with (docs/results.md, 'World versions')")
     p.add_argument("--fail-under", type=_ds, metavar="DS",
                    help="exit 1 when the mean DS is below DS")
     p.add_argument("--junit", metavar="FILE", help="write JUnit XML, one case per record")
@@ -218,7 +223,7 @@ def _plan(argv: list[str] | None) -> _Plan:
                             step_timeout_s=args.step_timeout, profile=profile,
                             seed_offset=args.seed, log_dir=str(out / "logs"),
                             video_dir=str(out / "videos") if args.record else None,
-                            kernels=KernelMode(args.kernels))
+                            kernels=KernelMode(args.kernels), world=WORLD_VERSIONS[args.world])
     pool = PoolConfig(workers=args.workers, backend=Backend(args.backend),
                       ray_address=args.ray_address)
     spec = RunSpec(suite=suite, agent_name=label, out_dir=out, profile=profile,

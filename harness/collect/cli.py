@@ -51,7 +51,7 @@ from harness.collect.storage import (
 from harness.runner.episode import EpisodeConfig, EpisodeTask
 from harness.runner.pool import Backend, PoolConfig, run_tasks
 from harness.runner.progress import ProgressBar
-from harness.world.config import WorldConfig
+from harness.world.config import WORLD_VERSIONS
 from routes import list_suites, load_suite
 from routes.load import SuiteError, load_suite_file
 
@@ -98,6 +98,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jpeg-quality", type=int, default=90, choices=range(1, 101),
                    metavar="Q", help="1..100 (default 90)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="added to route seeds")
+    p.add_argument("--world", choices=list(WORLD_VERSIONS), default="v1",
+                   help="the world's behaviour version, as in ib-eval (default v1)")
     p.add_argument("--recovery", action="store_true",
                    help="perturb the agent's steering now and then and keep only the frames "
                         "whose horizon is unperturbed (recovery data; harness/collect/perturb.py)")
@@ -152,7 +154,7 @@ def _prepare(argv: list[str] | None):
         resolve_agent(agent)
     except (SuiteError, AgentNotFoundError) as e:
         raise InputError(str(e)) from None
-    world = WorldConfig()
+    world = WORLD_VERSIONS[args.world]
     try:
         ticks_per_frame(args.frames_per_second, world.dt)
     except ValueError as e:
@@ -179,7 +181,8 @@ def _prepare(argv: list[str] | None):
                             args.frames_per_shard, args.jpeg_quality,
                             None if perturb is None else _as_json(perturb),
                             None if augment is None else _as_json(augment),
-                            {"hold_turns": True} if args.hold_turns else None)
+                            {"hold_turns": True} if args.hold_turns else None,
+                            world=None if args.world == "v1" else args.world)
     if (out / "manifest.json").exists():
         try:
             old = read_manifest(out)

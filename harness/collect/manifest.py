@@ -31,7 +31,7 @@ from metrics.records import RouteResult
 COMPLETE = "complete"
 FAILED = "failed"
 RESUME_KEYS = ("suite", "agent", "frames_per_second", "horizon", "sim_hz", "sensors", "perturb",
-               "augment", "navigator")
+               "augment", "navigator", "world")
 """Manifest settings a resumed collection must share."""
 
 
@@ -57,10 +57,12 @@ def new_manifest(suite: str, agent: str, frames_per_second: float, horizon: int,
                  sim_hz: float, sensors: list[dict[str, Any]], frames_per_shard: int,
                  jpeg_quality: int, perturb: dict[str, Any] | None = None,
                  augment: dict[str, Any] | None = None,
-                 navigator: dict[str, Any] | None = None) -> dict[str, Any]:
+                 navigator: dict[str, Any] | None = None,
+                 world: str | None = None) -> dict[str, Any]:
     """A manifest with no route yet (``perturb``, ``augment``: their settings as JSON;
     ``navigator``: the labels' ``NavigatorConfig`` fields that differ from the default, None
-    for none, so older manifests resume as before)."""
+    for none, so older manifests resume as before; ``world``: the world version, None for
+    the default ``v1``, for the same reason)."""
     now = _now()
     return {
         "format_version": FORMAT_VERSION, "suite": suite, "agent": agent,
@@ -68,7 +70,7 @@ def new_manifest(suite: str, agent: str, frames_per_second: float, horizon: int,
         "sim_hz": float(sim_hz), "sensors": [dict(s) for s in sensors],
         "perturb": None if perturb is None else dict(perturb),
         "augment": None if augment is None else dict(augment),
-        "navigator": None if navigator is None else dict(navigator),
+        "navigator": None if navigator is None else dict(navigator), "world": world,
         "frames_per_shard": int(frames_per_shard), "jpeg_quality": int(jpeg_quality),
         "bev": {"x_min": -10.0, "x_max": 70.0, "y_min": -40.0, "y_max": 40.0,
                 "resolution": 0.25, "channels": ["road", "lane_line", "unavailable"]},

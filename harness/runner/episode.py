@@ -17,7 +17,7 @@ Tracebacks and messages go to ``<log_dir>/<route_id>_rep<k>.log``; the failure m
 also kept in ``extras["failure"]``. The per-tick samples (:mod:`harness.runner.samples`)
 are summarised by :func:`metrics.extras.compact_result` before the record leaves the
 worker. Wall-clock values are ``duration_system_s`` and ``extras["wall_agent_step_s"]``
-(mean / max ``run_step`` time, s); the rest is fixed by route, seed, agent and CPU kernels.
+(mean / max ``run_step`` time, s); the rest is fixed by route, seed, agent, world, kernels.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from harness.runner.kernels import KernelMode, kernel_fingerprint
 from harness.runner.plan import polyline_length
 from harness.runner.samples import Samples
 from harness.runner.watchdog import StepTimeout, Watchdog
-from harness.world.config import WorldConfig
+from harness.world.config import WorldConfig, world_tag
 from harness.world.control import InvalidControlError, validate_control
 from metrics.extras import compact_result
 from metrics.profiles import RouteLengthSource, get_profile
@@ -369,10 +369,10 @@ class _Episode:
     def _result(self, status: RouteStatus, message: str | None) -> RouteResult:
         extras = self.samples.extras()
         extras.update(scenario_count=len(self.route.scenarios), kernels=kernel_fingerprint(),
-                      scenarios_triggered=sum(ev.started_t is not None for ev in self.events))
-        extras["wall_agent_step_s"] = {
-            "mean": self.watchdog.total_s / max(self.watchdog.calls, 1),
-            "max": self.watchdog.max_s, "calls": self.watchdog.calls}
+                      scenarios_triggered=sum(ev.started_t is not None for ev in self.events),
+                      **world_tag(self.config.world))
+        extras["wall_agent_step_s"] = {"mean": (w := self.watchdog).total_s / max(w.calls, 1),
+                                       "max": w.max_s, "calls": w.calls}
         if message:
             extras["failure"] = message.splitlines()[0]
         return compact_result(RouteResult(

@@ -23,6 +23,7 @@ from typing import Any
 from harness.runner.episode import EpisodeConfig, EpisodeProgress, EpisodeTask, run_episode
 from harness.runner.kernels import KernelMode, select_kernels
 from harness.runner.pool import PoolConfig, WorkFn, run_tasks
+from harness.world.config import world_version
 from metrics.io import LeaderboardFormatError, read_run, write_run
 from metrics.io.atomic import atomic_write_text
 from metrics.records import RouteResult, RouteStatus
@@ -107,7 +108,7 @@ def run_identity(spec: RunSpec) -> dict[str, Any]:
     """Everything the records of ``spec`` depend on (not workers or backend, which
     change nothing): suite, route ids, a hash of the route specs, repetitions (which a
     resume may raise, never lower), profile, agent, agent config (the path as given and a
-    hash of the file's bytes), seed offset, step timeout and kernel mode."""
+    hash of the file's bytes), seed offset, step timeout, kernel mode and world version."""
     e = spec.episode
     return {"suite": spec.suite.name, "route_ids": list(spec.suite.route_ids()),
             "routes_sha256": _routes_sha256(spec.suite.routes),
@@ -115,7 +116,7 @@ def run_identity(spec: RunSpec) -> dict[str, Any]:
             "agent_config": e.agent_config,
             "agent_config_sha256": _file_sha256(e.agent_config),
             "seed_offset": e.seed_offset, "step_timeout_s": e.step_timeout_s,
-            "kernels": e.kernels.value}
+            "kernels": e.kernels.value, "world": world_version(e.world)}
 
 
 def _routes_sha256(routes: tuple[RouteSpec, ...] | list[RouteSpec]) -> str:
@@ -165,6 +166,8 @@ def _differs(key: str, theirs: dict[str, Any], ours: dict[str, Any]) -> bool:
         return False
     if key == "kernels":  # written since --kernels; runs before it ran native kernels
         return theirs.get(key, KernelMode.NATIVE.value) != ours[key]
+    if key == "world":  # written since --world; runs before it drove world v1
+        return theirs.get(key, "v1") != ours[key]
     return theirs.get(key) != ours[key]
 
 

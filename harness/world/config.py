@@ -170,6 +170,18 @@ class WorldConfig:
         pedestrian_speed: walking speed, m/s. pedestrian_size: box side, m.
         pedestrian_height: m.
         vehicle_length, vehicle_width, vehicle_height: background car box, m.
+        ego_merges_by_route: a background car takes the ego as the leader of a zipper
+            merge only from a lane that the ego's route takes into the merge lane (world
+            ``v2``). False (``v1``, the default) takes it from every junction lane its box
+            overlaps: an ego at the start of a left turn also "merges" from the right
+            turn's lane, so a car crossing towards that exit waits for it while the ego
+            waits for the car, until the route times out (docs/results.md, "World
+            versions").
+        spawn_clear_of_holders: no car is spawned on a lane that a following car's route
+            takes before the junction path that car holds (world ``v2``). False (``v1``)
+            may spawn a standing car between a car already granted its path and the
+            line: the new car waits for that path at the line and the holder waits behind
+            it, for good.
     """
 
     dt: float = 0.05
@@ -198,6 +210,8 @@ class WorldConfig:
     vehicle_length: float = 4.8
     vehicle_width: float = 2.0
     vehicle_height: float = 1.5
+    ego_merges_by_route: bool = False
+    spawn_clear_of_holders: bool = False
 
     def __post_init__(self) -> None:
         if not 0.0 < self.dt <= 0.2:
@@ -231,3 +245,32 @@ DENSE = WorldConfig(traffic_density=1.0, pedestrian_density=1.0)
 
 PRESETS: dict[str, WorldConfig] = {"default": DEFAULT, "empty": EMPTY, "dense": DENSE}
 """Named presets."""
+
+_VERSION_FLAGS = ("ego_merges_by_route", "spawn_clear_of_holders")
+"""The fields that tell the behaviour versions apart (all False in ``v1``)."""
+
+WORLD_VERSIONS: dict[str, WorldConfig] = {
+    "v1": DEFAULT,
+    "v2": WorldConfig(ego_merges_by_route=True, spawn_clear_of_holders=True),
+}
+"""The world's behaviour versions (``ib-eval --world``): ``v1`` drove every committed row;
+``v2`` fixes two junction deadlocks (:attr:`WorldConfig.ego_merges_by_route`,
+:attr:`WorldConfig.spawn_clear_of_holders`)."""
+
+
+def world_version(cfg: WorldConfig) -> str:
+    """The behaviour version of ``cfg`` (its other fields, such as the density, aside):
+    the name in :data:`WORLD_VERSIONS` whose fixes it has, or ``custom:<fields on>`` for a
+    mix that no version names."""
+    flags = tuple(getattr(cfg, f) for f in _VERSION_FLAGS)
+    for name, version in WORLD_VERSIONS.items():
+        if flags == tuple(getattr(version, f) for f in _VERSION_FLAGS):
+            return name
+    return "custom:" + ",".join(f for f, on in zip(_VERSION_FLAGS, flags) if on)
+
+
+def world_tag(cfg: WorldConfig) -> dict[str, str]:
+    """What a record names of its world: nothing for ``v1`` (so its records stay as they
+    were), ``{"world": version}`` otherwise."""
+    version = world_version(cfg)
+    return {} if version == "v1" else {"world": version}

@@ -63,6 +63,9 @@ class EgoVehicle:
         acceleration: last tick's longitudinal acceleration, m/s^2.
         yaw_rate: rad/s. lateral_acceleration: m/s^2 (left positive).
         id: the ego's actor id (0).
+        route_merges: (lane, next lane) pairs of its route ahead, which background cars
+            read at merges (world v2, :attr:`WorldConfig.ego_merges_by_route`); None
+            in v1 or off its route: it may merge from any lane it is on.
     """
 
     id = 0
@@ -77,6 +80,7 @@ class EgoVehicle:
         self.yaw_rate = 0.0
         self.lateral_acceleration = 0.0
         self._prev = (self.x, self.y, self.yaw)
+        self.route_merges: frozenset | None = None  # set by the world each tick (v2)
 
     def apply(self, control: VehicleControl, dt: float) -> None:
         """Validate ``control`` and integrate one tick of ``dt`` seconds.

@@ -162,7 +162,20 @@ class TrafficManager:
             gap = back[0] - back[1].half_length - 0.5 * self.cfg.vehicle_length
             if gap < back[1].speed ** 2 / (2.0 * self.cfg.driver.comfort_decel) + 5.0:
                 return False
+            if self.cfg.spawn_clear_of_holders and self._before_held_path(li, back[1].obj):
+                return False
         return True
+
+    def _before_held_path(self, li, car) -> bool:
+        """Whether lane ``li`` lies on ``car``'s route ahead of it and before the junction
+        path it holds (world v2): a car spawned there would wait at the line for that path
+        while its holder waits behind the new car."""
+        held = self.junctions.holder_of(getattr(car, "id", -1))
+        lanes = getattr(car, "route_lanes", None)
+        if held is None or lanes is None:
+            return False
+        ahead = lanes[car.route_pos:]
+        return li in ahead and held[0] in ahead and ahead.index(li) < ahead.index(held[0])
 
     def _driver(self, rng: np.random.Generator):
         sp = self.cfg.driver_spread

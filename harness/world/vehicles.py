@@ -158,10 +158,8 @@ class BackgroundVehicle(IDMVehicle):
             self._stopped_sign = None
         elif held is not None and self.s - half > 0.5 and held != self._next_path():
             ctx.junctions.release(self.id)
-        self._dt = ctx.dt
-        self._pending = None
-        self._fixed_stop = _INF
-        self._a_curve = _INF
+        self._dt, self._pending = ctx.dt, None
+        self._fixed_stop = self._a_curve = _INF
         self._leader = (_INF, 0.0)
         if self.obey_rules and self.crash_t is None:
             self._consider_lane_change(ctx, info)
@@ -226,7 +224,9 @@ class BackgroundVehicle(IDMVehicle):
             d_o = self.graph.info(pred).length - o.s
             if d_o < 0.0 or (d_o, o.id) > (d_me, self.id):
                 continue
-            if isinstance(o.obj, BackgroundVehicle) and o.obj.next_lane() != nxt:
+            merges = getattr(o.obj, "route_merges", None)  # the ego's route, in world v2
+            if (isinstance(o.obj, BackgroundVehicle) and o.obj.next_lane() != nxt) or (
+                    merges is not None and (pred, nxt) not in merges):
                 continue
             gap = d_me - d_o - o.half_length - half
             if gap < self._leader[0]:

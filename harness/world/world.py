@@ -192,6 +192,7 @@ class World:
             sc.on_tick(self)
         t = self.t
         self.traffic.junctions.set_pseudo_holds(self.ego.id, self._ego_connectors())
+        self.ego.route_merges = self._ego_route_merges() if cfg.ego_merges_by_route else None
         extra = self._ego_entries() + self._pedestrian_entries()
         for o in self.statics:
             extra.extend(o.entries)
@@ -243,6 +244,21 @@ class World:
                 out.append(tuple(li))
                 break
         return sorted(set(out))
+
+    def _ego_route_merges(self) -> frozenset | None:
+        """(lane, next lane) pairs of the ego's route from 20 m behind it to 120 m ahead
+        (its points are 1 m apart), or None when the ego is more than 5 m off its route
+        (then it may merge from any lane it is on)."""
+        ex, ey = self.ego.x, self.ego.y
+        near = self.route.points[self.route_index]
+        if math.hypot(near[0] - ex, near[1] - ey) > 5.0:
+            return None
+        lanes = self.route.lane_indices[max(0, self.route_index - 20): self.route_index + 120]
+        pairs = set()
+        for a, b in zip(lanes, lanes[1:]):
+            if a != b:
+                pairs.add((tuple(a), tuple(b)))
+        return frozenset(pairs)
 
     def _lane_entries(self, aid: int, x: float, y: float, yaw: float, length: float,
                       width: float, speed: float, obj) -> list[tuple[LaneIndex, Occupant]]:

@@ -102,6 +102,7 @@ def test_unwritable_out_dir_leaves_nothing_behind(capsys, files):
     (["--backend", "slurm"], "--backend"),
     (["--ray-address", "auto"], "--ray-address needs --backend ray"),
     (["--kernels", "fast"], "argument --kernels: invalid choice: 'fast'"),
+    (["--world", "v0"], "argument --world: invalid choice: 'v0'"),
     (["--resume"], "--resume needs --out DIR"),
     (["--rerun-crashed"], "--rerun-crashed needs --resume --out DIR"),
     (["--agent-config", "/no/such/config.yaml"], "--agent-config /no/such/config.yaml"),
@@ -249,6 +250,16 @@ def test_rerun_crashed_mends_the_crashed_records_of_a_run(tmp_path, capsys, monk
     assert _records(out) == _records(straight)  # the records a healthy run drives
     assert _run(argv + ["--resume", "--rerun-crashed"]) == 0
     assert "--rerun-crashed: no kept record had crashed" in capsys.readouterr().err
+
+
+def test_world_v2_is_named_in_the_identity_and_the_records(tmp_path):
+    argv = ["--suite", "smoke", "--route-ids", "0", "--agent", f"{FAULTS}:Straight", "--quiet"]
+    assert _run(argv + ["--out", str(tmp_path / "v1")]) == 0
+    assert _run(argv + ["--out", str(tmp_path / "v2"), "--world", "v2"]) == 0
+    for name in ("v1", "v2"):
+        assert json.loads((tmp_path / name / "ib-eval.json").read_text())["world"] == name
+    assert "world" not in _records(tmp_path / "v1")[0]["extras"]  # v1 records as before
+    assert _records(tmp_path / "v2")[0]["extras"]["world"] == "v2"
 
 
 def test_sigkill_mid_suite_then_resume(tmp_path):

@@ -19,6 +19,7 @@ from agents.interactionnet.config import CPU
 from agents.interactionnet.dataset import InteractionNetDataset, camera_projections, collate_fn
 from agents.interactionnet.train import ORDER, TrainSettings, train
 from harness.collect.cli import main
+from harness.collect.manifest import check_resumable
 from harness.collect.storage import ShardCache, read_index, read_manifest
 from harness.sensors.semantic import SemanticClass
 
@@ -74,6 +75,23 @@ def test_hold_turns_is_a_recorded_resume_key(tmp_path, capsys):
         main(args)  # the labels' rule may not change within a collection
     err = capsys.readouterr().err.strip().splitlines()
     assert e.value.code == 2 and len(err) == 1 and "different navigator" in err[0]
+
+
+def test_world_is_a_recorded_resume_key_and_v1_reads_as_before(tmp_path, collected, capsys):
+    m = read_manifest(collected)
+    assert m["world"] is None  # v1
+    check_resumable({k: v for k, v in m.items() if k != "world"}, m, collected)  # before --world
+    out = tmp_path / "v2"
+    args = ["--suite", "smoke", "--route-ids", "0", "--out", str(out), "--max-frames", "4",
+            "--horizon", "2", "--quiet"]
+    with pytest.raises(SystemExit) as e:
+        main([*args, "--world", "v2"])
+    assert e.value.code == 0 and read_manifest(out)["world"] == "v2"
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as e:
+        main(args)  # v1 may not resume a v2 collection
+    err = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and len(err) == 1 and "different world" in err[0]
 
 
 def test_telephoto_is_recorded_last_and_the_model_still_reads_three_cameras(tmp_path, collected):

@@ -290,3 +290,19 @@ def test_resume_refuses_other_kernels_and_reads_an_identity_without_them_as_nati
     with pytest.raises(ResumeError, match="was run with other kernels;"):
         run_suite(_spec(tmp_path, resume=True), work_fn=fake_work)
 
+
+def test_resume_refuses_another_world_and_reads_an_identity_without_it_as_v1(tmp_path):
+    from harness.world.config import WORLD_VERSIONS
+
+    run_suite(_spec(tmp_path), work_fn=fake_work)
+    path = tmp_path / "ib-eval.json"
+    stored = json.loads(path.read_text())
+    assert stored["world"] == "v1"
+    del stored["world"]  # as ib-eval wrote it before --world
+    path.write_text(json.dumps(stored))
+    assert run_suite(_spec(tmp_path, resume=True), work_fn=fake_work).kept == 8
+    v2 = _spec(tmp_path, resume=True)
+    v2 = replace(v2, episode=replace(v2.episode, world=WORLD_VERSIONS["v2"]))
+    with pytest.raises(ResumeError, match="was run with other world;"):
+        run_suite(v2, work_fn=fake_work)
+    assert json.loads(path.read_text())["world"] == "v1"  # the refusal wrote nothing

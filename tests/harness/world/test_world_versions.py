@@ -1,0 +1,103 @@
+"""World versions: in v2 the ego merges only from lanes its route takes (the J40 deadlock),
+and no car is spawned between a car holding its junction path and the line (the J52 one)."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from harness.world.config import EMPTY, WORLD_VERSIONS, WorldConfig, world_tag, world_version
+from harness.world.control import VehicleControl
+from harness.world.world import World
+from routes import load_suite
+
+BRAKE = VehicleControl(brake=1.0)
+LEFT = ("J40:N:in", "J40:E:out", 0)  # the ego's route: a left turn from the north arm
+RIGHT = ("J40:N:in", "J40:W:out", 0)  # the right turn, which starts where LEFT starts
+STRAIGHT = ("J40:E:in", "J40:W:out", 0)  # the crossing car's path, towards RIGHT's exit
+
+
+def test_versions_name_their_fix():
+    assert world_version(WorldConfig()) == "v1" and world_tag(WorldConfig()) == {}
+    assert WORLD_VERSIONS["v1"] == WorldConfig()
+    v2 = WORLD_VERSIONS["v2"]
+    assert v2.ego_merges_by_route and v2.spawn_clear_of_holders and world_version(v2) == "v2"
+    assert world_tag(v2) == {"world": "v2"}
+    both = replace(EMPTY, ego_merges_by_route=True, spawn_clear_of_holders=True)
+    assert world_version(both) == "v2"  # the density is not the version
+    one = replace(EMPTY, spawn_clear_of_holders=True)
+    assert world_version(one) == "custom:spawn_clear_of_holders"
+    assert world_tag(one) == {"world": "custom:spawn_clear_of_holders"}
+
+
+def _scene(merges_by_route: bool):
+    """The ego stands at the start of its left turn at J40 (town02, where `longest6-like`
+    route 6 turns); a car holding the straight crossing drives towards the right turn's
+    exit. Returns (world, car)."""
+    route = load_suite("longest6-like").subset(["6"]).routes[0]
+    world = World(replace(EMPTY, ego_merges_by_route=merges_by_route))
+    world.reset(replace(route, traffic_density=0.0, pedestrian_density=0.0), 0)
+    lane = world.graph.info(LEFT).lane
+    x, y = (float(v) for v in lane.position(0.4, 0.0))
+    world.ego.x, world.ego.y, world.ego.yaw = x, y, float(lane.heading_at(0.4))
+    car = world.vehicle(world.spawn_scripted_vehicle(
+        STRAIGHT, 2.0, 3.0, route=[STRAIGHT, *world.graph.info(STRAIGHT).successors[:1]]))
+    return world, car
+
+
+@pytest.mark.parametrize("merges_by_route", [False, True])
+def test_a_crossing_car_waits_for_the_ego_only_where_its_route_merges(merges_by_route):
+    world, car = _scene(merges_by_route)
+    world.step(BRAKE)
+    assert LEFT in world.route.lane_indices and RIGHT not in world.route.lane_indices
+    assert {RIGHT, LEFT} <= set(world._ego_connectors())  # its box is on both turns
+    assert (world.ego.route_merges is not None) == merges_by_route
+    x0 = float(car.position[0])
+    for _ in range(int(8.0 / world.config.dt)):
+        world.step(BRAKE)  # the ego stands, as the expert did waiting for the car
+    moved = x0 - float(car.position[0])  # the car drives west (-x)
+    if merges_by_route:
+        assert moved > 15.0 and world.traffic.crashes == []  # it crossed and left
+    else:
+        assert moved < 3.0 and car.speed < 0.1  # v1: it waits for the ego's "merge"
+
+
+def test_off_its_route_the_ego_may_merge_from_anywhere():
+    world, _ = _scene(True)
+    world.ego.x += 8.0  # 8 m east of its route
+    world.step(BRAKE)
+    assert world.ego.route_merges is None
+
+
+def _holder_scene(clear: bool):
+    """A car 20 m before the line on an approach lane to J40, granted its path through the
+    junction. Returns (world, car, approach lane)."""
+    route = load_suite("longest6-like").subset(["6"]).routes[0]
+    world = World(replace(EMPTY, spawn_clear_of_holders=clear))
+    world.reset(replace(route, traffic_density=0.0, pedestrian_density=0.0), 0)
+    approach = world.graph.info(STRAIGHT).predecessors[0]
+    info = world.graph.info(approach)
+    car = world.vehicle(world.spawn_scripted_vehicle(
+        approach, info.entry_s - 22.4, 5.0,
+        route=[approach, STRAIGHT, *world.graph.info(STRAIGHT).successors[:1]]))
+    for _ in range(10):
+        world.step(BRAKE)
+        if world.traffic.junctions.holder_of(car.id) is not None:
+            break
+    return world, car, approach
+
+
+@pytest.mark.parametrize("clear", [False, True])
+def test_no_car_spawns_between_a_car_holding_its_path_and_the_line(clear):
+    world, car, approach = _holder_scene(clear)
+    traffic = world.traffic
+    assert traffic.junctions.holder_of(car.id) == (STRAIGHT,)
+    s = car.s + 16.0  # far enough ahead for the car to stop behind it comfortably
+    assert s < world.graph.info(approach).entry_s
+    xy = np.asarray(world.graph.info(approach).lane.position(s, 0.0), dtype=float)
+    traffic.rebuild_occupancy([])
+    assert traffic._spawn_ok(approach, s, xy, np.zeros((0, 2))) != clear
+    # Behind the holder, or past its junction, a spawn stays allowed in both versions.
+    behind = car.s - 30.0
+    xy_b = np.asarray(world.graph.info(approach).lane.position(behind, 0.0), dtype=float)
+    assert traffic._spawn_ok(approach, behind, xy_b, np.zeros((0, 2)))
