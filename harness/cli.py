@@ -120,8 +120,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "AVX2; slower; docs/results.md, 'Determinism')")
     p.add_argument("--world", choices=list(WORLD_VERSIONS), default="v1",
                    help="the world's behaviour version: v1 (default) drove every committed "
-                        "row; v2 fixes two junction deadlocks of the background cars but is not "
-                        "ready to score with (docs/results.md, 'World versions')")
+                        "row; v2 fixes two junction deadlocks of the background cars, v3 also "
+                        "lets them see an ego standing across their lane; neither is ready to "
+                        "score with yet (docs/results.md, 'World versions')")
     p.add_argument("--fail-under", type=_ds, metavar="DS",
                    help="exit 1 when the mean DS is below DS")
     p.add_argument("--junit", metavar="FILE", help="write JUnit XML, one case per record")

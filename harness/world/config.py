@@ -182,6 +182,11 @@ class WorldConfig:
             may spawn a standing car between a car already granted its path and the
             line: the new car waits for that path at the line and the holder waits behind
             it, for good.
+        oriented_lane_entries: the ego, pedestrians and static obstacles are on every lane
+            their oriented box overlaps (world ``v3``). False (``v1``, ``v2``) tests only
+            half the box's width across the lane: an ego standing across a crossing lane,
+            its nose in it and its centre beside it, is not there for the cars on that lane,
+            which drive into it.
     """
 
     dt: float = 0.05
@@ -212,6 +217,7 @@ class WorldConfig:
     vehicle_height: float = 1.5
     ego_merges_by_route: bool = False
     spawn_clear_of_holders: bool = False
+    oriented_lane_entries: bool = False
 
     def __post_init__(self) -> None:
         if not 0.0 < self.dt <= 0.2:
@@ -246,16 +252,20 @@ DENSE = WorldConfig(traffic_density=1.0, pedestrian_density=1.0)
 PRESETS: dict[str, WorldConfig] = {"default": DEFAULT, "empty": EMPTY, "dense": DENSE}
 """Named presets."""
 
-_VERSION_FLAGS = ("ego_merges_by_route", "spawn_clear_of_holders")
+_VERSION_FLAGS = ("ego_merges_by_route", "spawn_clear_of_holders", "oriented_lane_entries")
 """The fields that tell the behaviour versions apart (all False in ``v1``)."""
 
 WORLD_VERSIONS: dict[str, WorldConfig] = {
     "v1": DEFAULT,
     "v2": WorldConfig(ego_merges_by_route=True, spawn_clear_of_holders=True),
+    "v3": WorldConfig(ego_merges_by_route=True, spawn_clear_of_holders=True,
+                      oriented_lane_entries=True),
 }
 """The world's behaviour versions (``ib-eval --world``): ``v1`` drove every committed row;
 ``v2`` fixes two junction deadlocks (:attr:`WorldConfig.ego_merges_by_route`,
-:attr:`WorldConfig.spawn_clear_of_holders`)."""
+:attr:`WorldConfig.spawn_clear_of_holders`); ``v3`` adds to them the ego's oriented box on
+the lanes (:attr:`WorldConfig.oriented_lane_entries`): v1's over-wide merge test had hidden
+that cars did not see an ego standing across their lane, and v2 exposed it."""
 
 
 def world_version(cfg: WorldConfig) -> str:

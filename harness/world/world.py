@@ -262,17 +262,25 @@ class World:
 
     def _lane_entries(self, aid: int, x: float, y: float, yaw: float, length: float,
                       width: float, speed: float, obj) -> list[tuple[LaneIndex, Occupant]]:
-        """(lane, Occupant) for every lane the box overlaps (for cars' leader search)."""
+        """(lane, Occupant) for every lane the box overlaps (for cars' leader search). In
+        v1 and v2 the box's lateral half-extent is half its width whatever its heading; with
+        :attr:`WorldConfig.oriented_lane_entries` (v3) it is the box's projection on the
+        lane's normal (and its half length the projection on the lane's direction), so a
+        car crossing a lane at right angles is on it once its nose is."""
         out = []
         pos = np.array([x, y])
-        for li in self.map.lanes_near((x, y), 0.5 * width + 3.0):
+        oriented = self.config.oriented_lane_entries
+        reach = 0.5 * math.hypot(length, width) if oriented else 0.5 * width
+        for li in self.map.lanes_near((x, y), reach + 3.0):
             info = self.graph.info(li)
             s, lat = info.lane.local_coordinates(pos)
             half_w = 0.5 * float(info.lane.width_at(s))
-            if abs(lat) < half_w + 0.5 * width - 0.2 and -0.5 * length <= s <= info.length \
-                    + 0.5 * length:
-                along = speed * math.cos(yaw - float(info.lane.heading_at(s)))
-                out.append((li, Occupant(float(s), aid, 0.5 * length, along, obj)))
+            d_yaw = yaw - float(info.lane.heading_at(s))
+            c, sn = abs(math.cos(d_yaw)), abs(math.sin(d_yaw))
+            half_l, half_lat = ((0.5 * (length * c + width * sn), 0.5 * (length * sn + width * c))
+                                if oriented else (0.5 * length, 0.5 * width))
+            if abs(lat) < half_w + half_lat - 0.2 and -half_l <= s <= info.length + half_l:
+                out.append((li, Occupant(float(s), aid, half_l, speed * math.cos(d_yaw), obj)))
         return out
 
     def _ego_entries(self) -> list[tuple[LaneIndex, Occupant]]:

@@ -1,5 +1,6 @@
 """World versions: in v2 the ego merges only from lanes its route takes (the J40 deadlock),
-and no car is spawned between a car holding its junction path and the line (the J52 one)."""
+and no car is spawned between a car holding its junction path and the line (the J52 one);
+in v3 the ego is on every lane its oriented box overlaps, so a car stops for it there."""
 
 from dataclasses import replace
 
@@ -101,3 +102,42 @@ def test_no_car_spawns_between_a_car_holding_its_path_and_the_line(clear):
     behind = car.s - 30.0
     xy_b = np.asarray(world.graph.info(approach).lane.position(behind, 0.0), dtype=float)
     assert traffic._spawn_ok(approach, behind, xy_b, np.zeros((0, 2)))
+
+
+def _across_scene(oriented: bool):
+    """The ego stands across a road lane west of J40, its centre 2.8 m beside the lane's
+    centre line and its nose 0.35 m from it; a car comes along the lane at 5 m/s.
+    Returns (world, car)."""
+    route = load_suite("longest6-like").subset(["6"]).routes[0]
+    world = World(replace(EMPTY, oriented_lane_entries=oriented))
+    world.reset(replace(route, traffic_density=0.0, pedestrian_density=0.0), 0)
+    road = world.graph.info(STRAIGHT).successors[0]
+    lane = world.graph.info(road).lane
+    heading = float(lane.heading_at(40.0))
+    side = np.array([-np.sin(heading), np.cos(heading)])
+    x, y = np.asarray(lane.position(40.0, 0.0), dtype=float) + 2.8 * side
+    world.ego.x, world.ego.y, world.ego.yaw = float(x), float(y), heading + 0.5 * np.pi
+    car = world.vehicle(world.spawn_scripted_vehicle(
+        road, 5.0, 5.0, route=[road, *world.graph.info(road).successors[:1]]))
+    return world, car
+
+
+@pytest.mark.parametrize("oriented", [False, True])
+def test_a_car_stops_for_an_ego_standing_across_its_lane_only_with_oriented_entries(oriented):
+    world, car = _across_scene(oriented)
+    hits = []
+    for _ in range(int(12.0 / world.config.dt)):
+        state = world.step(BRAKE)
+        hits += [c for c in state.collisions if c.other_id == car.id]
+    gap = 40.0 - car.s - 0.5 * car.LENGTH - 0.5 * world.config.ego.width  # to the ego's side
+    if oriented:
+        assert hits == [] and car.speed < 0.1 and 0.0 < gap < 6.0  # it waits before the ego
+    else:
+        assert hits and car.s > 30.0  # v1, v2: the ego is not on its lane, the car drives in
+
+
+def test_v3_adds_oriented_entries_to_v2():
+    v3 = WORLD_VERSIONS["v3"]
+    assert world_version(v3) == "v3" and world_tag(v3) == {"world": "v3"}
+    assert replace(v3, oriented_lane_entries=False) == WORLD_VERSIONS["v2"]
+    assert not WORLD_VERSIONS["v2"].oriented_lane_entries
