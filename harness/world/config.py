@@ -182,11 +182,13 @@ class WorldConfig:
             may spawn a standing car between a car already granted its path and the
             line: the new car waits for that path at the line and the holder waits behind
             it, for good.
-        oriented_lane_entries: the ego, pedestrians and static obstacles are on every lane
-            their oriented box overlaps (world ``v3``). False (``v1``, ``v2``) tests only
-            half the box's width across the lane: an ego standing across a crossing lane,
-            its nose in it and its centre beside it, is not there for the cars on that lane,
-            which drive into it.
+        oriented_lane_entries: the ego, pedestrians and static obstacles are on a lane
+            where their oriented box enters a car's corridor there, half a car's width and
+            0.1 m each side of the centre line (world ``v3``,
+            :mod:`harness.world.footprint`). False (``v1``, ``v2``) tests the box's centre
+            against the lane's band widened by half the box's width, whatever its heading:
+            an ego standing across a crossing lane, its nose in it and its centre beside
+            it, is not there for the cars on that lane, which drive into it.
     """
 
     dt: float = 0.05

@@ -28,6 +28,7 @@ from harness.world.collisions import ActorBox, Box, EgoCollisionDetector, Layout
 from harness.world.config import DEFAULT, WorldConfig
 from harness.world.control import VehicleControl, validate_control
 from harness.world.ego import EgoVehicle
+from harness.world.footprint import lane_span
 from harness.world.junctions import LaneGraph
 from harness.world.layout import DenseRoute, LaneIndex
 from harness.world.occupancy import Occupant
@@ -254,33 +255,31 @@ class World:
         if math.hypot(near[0] - ex, near[1] - ey) > 5.0:
             return None
         lanes = self.route.lane_indices[max(0, self.route_index - 20): self.route_index + 120]
-        pairs = set()
-        for a, b in zip(lanes, lanes[1:]):
-            if a != b:
-                pairs.add((tuple(a), tuple(b)))
-        return frozenset(pairs)
+        return frozenset((tuple(a), tuple(b)) for a, b in zip(lanes, lanes[1:]) if a != b)
 
     def _lane_entries(self, aid: int, x: float, y: float, yaw: float, length: float,
                       width: float, speed: float, obj) -> list[tuple[LaneIndex, Occupant]]:
-        """(lane, Occupant) for every lane the box overlaps (for cars' leader search). In
-        v1 and v2 the box's lateral half-extent is half its width whatever its heading; with
-        :attr:`WorldConfig.oriented_lane_entries` (v3) it is the box's projection on the
-        lane's normal (and its half length the projection on the lane's direction), so a
-        car crossing a lane at right angles is on it once its nose is."""
+        """(lane, Occupant) for every lane the box overlaps, for cars' leader search (v3:
+        its polygon in a car's corridor, :func:`harness.world.footprint.lane_span`)."""
         out = []
         pos = np.array([x, y])
         oriented = self.config.oriented_lane_entries
-        reach = 0.5 * math.hypot(length, width) if oriented else 0.5 * width
-        for li in self.map.lanes_near((x, y), reach + 3.0):
+        corners = Box(x, y, yaw, length, width).corners() if oriented else None  # (4, 2) m
+        for li in self.map.lanes_near((x, y), 0.5 * (math.hypot(length, width) if oriented
+                                                     else width) + 3.0):
             info = self.graph.info(li)
             s, lat = info.lane.local_coordinates(pos)
-            half_w = 0.5 * float(info.lane.width_at(s))
-            d_yaw = yaw - float(info.lane.heading_at(s))
-            c, sn = abs(math.cos(d_yaw)), abs(math.sin(d_yaw))
-            half_l, half_lat = ((0.5 * (length * c + width * sn), 0.5 * (length * sn + width * c))
-                                if oriented else (0.5 * length, 0.5 * width))
-            if abs(lat) < half_w + half_lat - 0.2 and -half_l <= s <= info.length + half_l:
-                out.append((li, Occupant(float(s), aid, half_l, speed * math.cos(d_yaw), obj)))
+            if oriented:
+                if (on := lane_span(info, corners, 0.5 * self.config.vehicle_width)) is None:
+                    continue
+                s, half_l = on
+            elif abs(lat) < 0.5 * float(info.lane.width_at(s)) + 0.5 * width - 0.2 and \
+                    -0.5 * length <= s <= info.length + 0.5 * length:
+                half_l = 0.5 * length
+            else:
+                continue
+            along = speed * math.cos(yaw - float(info.lane.heading_at(s)))
+            out.append((li, Occupant(float(s), aid, half_l, along, obj)))
         return out
 
     def _ego_entries(self) -> list[tuple[LaneIndex, Occupant]]:

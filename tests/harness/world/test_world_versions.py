@@ -104,9 +104,9 @@ def test_no_car_spawns_between_a_car_holding_its_path_and_the_line(clear):
     assert traffic._spawn_ok(approach, behind, xy_b, np.zeros((0, 2)))
 
 
-def _across_scene(oriented: bool):
-    """The ego stands across a road lane west of J40, its centre 2.8 m beside the lane's
-    centre line and its nose 0.35 m from it; a car comes along the lane at 5 m/s.
+def _across_scene(oriented: bool, beside: float = 2.8):
+    """The ego stands across a road lane west of J40, its centre ``beside`` m from the
+    lane's centre line (2.8: its nose 0.35 m from it); a car comes along the lane at 5 m/s.
     Returns (world, car)."""
     route = load_suite("longest6-like").subset(["6"]).routes[0]
     world = World(replace(EMPTY, oriented_lane_entries=oriented))
@@ -115,7 +115,7 @@ def _across_scene(oriented: bool):
     lane = world.graph.info(road).lane
     heading = float(lane.heading_at(40.0))
     side = np.array([-np.sin(heading), np.cos(heading)])
-    x, y = np.asarray(lane.position(40.0, 0.0), dtype=float) + 2.8 * side
+    x, y = np.asarray(lane.position(40.0, 0.0), dtype=float) + beside * side
     world.ego.x, world.ego.y, world.ego.yaw = float(x), float(y), heading + 0.5 * np.pi
     car = world.vehicle(world.spawn_scripted_vehicle(
         road, 5.0, 5.0, route=[road, *world.graph.info(road).successors[:1]]))
@@ -134,6 +134,18 @@ def test_a_car_stops_for_an_ego_standing_across_its_lane_only_with_oriented_entr
         assert hits == [] and car.speed < 0.1 and 0.0 < gap < 6.0  # it waits before the ego
     else:
         assert hits and car.s > 30.0  # v1, v2: the ego is not on its lane, the car drives in
+
+
+def test_a_car_passes_an_ego_whose_nose_stays_out_of_its_corridor():
+    # Nose 1.3 m from the centre line: 0.3 m clear of the car's side (v3's corridor is half
+    # a car's width and 0.1 m), so the car drives past, as it must not stop for a box it
+    # misses (a stop there made route 1 of longest6-like wait for good at J21).
+    world, car = _across_scene(True, beside=1.3 + 0.5 * WorldConfig().ego.length)
+    hits = []
+    for _ in range(int(12.0 / world.config.dt)):
+        state = world.step(BRAKE)
+        hits += [c for c in state.collisions if c.other_id == car.id]
+    assert hits == [] and car.odometer > 45.0  # it drove on at about 5 m/s
 
 
 def test_v3_adds_oriented_entries_to_v2():

@@ -1,0 +1,70 @@
+"""Where an oriented box lies along a lane, for the cars' leader search (world v3).
+
+A background car drives its lane's centre line, so what it can hit is the part of another
+box inside its corridor: the band ``|lat| <= half_width`` about the centre line, with
+``half_width`` half the car's width plus a margin. :func:`corridor_span` clips the box's
+polygon, its corners in the lane's (s, lat) coordinates, to that band (Sutherland-Hodgman
+on the two lines ``lat = ±half_width``) and returns the s-range of what is left. For a
+straight lane it is exact; on a curved one the corners' lane coordinates carry the
+curvature. CARLA's Traffic Manager does the like: its collision stage tests the other
+actor's bounding-box polygon against a polygon built around its own path
+(``LibCarla/source/carla/trafficmanager/CollisionStage.cpp``, boost::geometry polygons).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+CORRIDOR_MARGIN_M = 0.1
+"""Added to half a car's width on each side of its centre line, m: the corridor in which
+another box makes it stop (a choice; at 0.3 m a car at J21 of ``longest6-like`` route 1
+stopped for an ego its box would miss by 0.2 m, and the two waited for each other)."""
+
+
+def _clip(poly: list[tuple[float, float]], sign: float, w: float) -> list[tuple[float, float]]:
+    """The part of ``poly`` (convex, (s, lat) vertices) with ``sign * lat <= w``."""
+    out: list[tuple[float, float]] = []
+    n = len(poly)
+    for i in range(n):
+        (s0, l0), (s1, l1) = poly[i], poly[(i + 1) % n]
+        in0, in1 = sign * l0 <= w, sign * l1 <= w
+        if in0:
+            out.append((s0, l0))
+        if in0 != in1:
+            f = (sign * w - l0) / (l1 - l0)
+            out.append((s0 + f * (s1 - s0), sign * w))
+    return out
+
+
+def corridor_span(corners_sl: np.ndarray, half_width: float) -> tuple[float, float] | None:
+    """The s-range (low, high), m, of the part of a convex polygon inside the band
+    ``|lat| <= half_width``, or None if no part of it is.
+
+    Args:
+        corners_sl: (N, 2) the polygon's corners in order, as (s, lat) in m.
+        half_width: the band's half width, m (> 0).
+    """
+    poly = [(float(s), float(lat)) for s, lat in corners_sl]
+    for sign in (1.0, -1.0):
+        poly = _clip(poly, sign, half_width)
+        if not poly:
+            return None
+    s = [p[0] for p in poly]
+    return min(s), max(s)
+
+
+def lane_span(info, corners: np.ndarray, half_car_width: float) -> tuple[float, float] | None:
+    """(centre s, half length), m, of the part of a box in a car's corridor on a lane, or
+    None when the box is not in it there.
+
+    Args:
+        info: the lane's ``LaneInfo`` (its ``lane`` and ``length``, m).
+        corners: (4, 2) the box's corners in order, world x, y in m.
+        half_car_width: half the width of the cars on the lane, m; the corridor is that
+            plus :data:`CORRIDOR_MARGIN_M` on each side of the centre line.
+    """
+    sl = np.array([info.lane.local_coordinates(c) for c in corners])  # (4, 2) (s, lat)
+    span = corridor_span(sl, half_car_width + CORRIDOR_MARGIN_M)
+    if span is None or span[1] < 0.0 or span[0] > info.length:
+        return None
+    return 0.5 * (span[0] + span[1]), 0.5 * (span[1] - span[0])
