@@ -53,7 +53,8 @@ def corridor_span(corners_sl: np.ndarray, half_width: float) -> tuple[float, flo
     return min(s), max(s)
 
 
-def lane_span(info, corners: np.ndarray, half_car_width: float) -> tuple[float, float] | None:
+def lane_span(info, corners: np.ndarray, half_car_width: float, lat: float,
+              radius: float) -> tuple[float, float] | None:
     """(centre s, half length), m, of the part of a box in a car's corridor on a lane, or
     None when the box is not in it there.
 
@@ -62,9 +63,15 @@ def lane_span(info, corners: np.ndarray, half_car_width: float) -> tuple[float, 
         corners: (4, 2) the box's corners in order, world x, y in m.
         half_car_width: half the width of the cars on the lane, m; the corridor is that
             plus :data:`CORRIDOR_MARGIN_M` on each side of the centre line.
+        lat: the box centre's lateral offset from the lane's centre line, m.
+        radius: the box's half diagonal, m (a box whose centre is farther than that
+            beyond the corridor is skipped without its corners).
     """
+    band = half_car_width + CORRIDOR_MARGIN_M
+    if abs(lat) > band + radius:
+        return None
     sl = np.array([info.lane.local_coordinates(c) for c in corners])  # (4, 2) (s, lat)
-    span = corridor_span(sl, half_car_width + CORRIDOR_MARGIN_M)
+    span = corridor_span(sl, band)
     if span is None or span[1] < 0.0 or span[0] > info.length:
         return None
     return 0.5 * (span[0] + span[1]), 0.5 * (span[1] - span[0])

@@ -270,7 +270,8 @@ class World:
             info = self.graph.info(li)
             s, lat = info.lane.local_coordinates(pos)
             if oriented:
-                if (on := lane_span(info, corners, 0.5 * self.config.vehicle_width)) is None:
+                if (on := lane_span(info, corners, 0.5 * self.config.vehicle_width, lat,
+                                    0.5 * math.hypot(length, width))) is None:
                     continue
                 s, half_l = on
             elif abs(lat) < 0.5 * float(info.lane.width_at(s)) + 0.5 * width - 0.2 and \
