@@ -184,10 +184,11 @@ class WorldConfig:
             it, for good.
         oriented_lane_entries: the ego, pedestrians and static obstacles are on a lane
             where their oriented box enters a car's corridor there, half a car's width and
-            0.1 m each side of the centre line (world ``v3``,
-            :mod:`harness.world.footprint`). False (``v1``, ``v2``) tests the box's centre
-            against the lane's band widened by half the box's width, whatever its heading:
-            an ego standing across a crossing lane, its nose in it and its centre beside
+            0.1 m each side of the centre line and, on a turn, 1 m more on its inside, where
+            the cars cut it (world ``v3``, :mod:`harness.world.footprint`). False (``v1``,
+            ``v2``) tests the box's centre against the lane's band widened by half the
+            box's width, whatever its heading: an ego standing across a crossing lane, its
+            nose in it and its centre beside
             it, is not there for the cars on that lane, which drive into it.
     """
 
