@@ -188,8 +188,8 @@ class WorldConfig:
             the cars cut it (world ``v3``, :mod:`harness.world.footprint`). False (``v1``,
             ``v2``) tests the box's centre against the lane's band widened by half the
             box's width, whatever its heading: an ego standing across a crossing lane, its
-            nose in it and its centre beside
-            it, is not there for the cars on that lane, which drive into it.
+            nose in it and its centre beside it, is not there for the cars on that lane,
+            which drive into it.
     """
 
     dt: float = 0.05
