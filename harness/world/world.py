@@ -263,15 +263,15 @@ class World:
         its polygon in a car's corridor, :func:`harness.world.footprint.lane_span`)."""
         out = []
         pos = np.array([x, y])
-        oriented = self.config.oriented_lane_entries
-        corners = Box(x, y, yaw, length, width).corners() if oriented else None  # (4, 2) m
-        for li in self.map.lanes_near((x, y), 0.5 * (math.hypot(length, width) if oriented
-                                                     else width) + 3.0):
+        box = Box(x, y, yaw, length, width) if self.config.oriented_lane_entries else None
+        corners = None if box is None else box.corners()  # (4, 2) m
+        for li in self.map.lanes_near((x, y), (0.5 * width if box is None else box.radius)
+                                      + 3.0):
             info = self.graph.info(li)
             s, lat = info.lane.local_coordinates(pos)
-            if oriented:
-                if (on := lane_span(info, corners, 0.5 * self.config.vehicle_width, lat,
-                                    0.5 * math.hypot(length, width))) is None:
+            if box is not None:
+                on = lane_span(info, corners, 0.5 * self.config.vehicle_width, lat, box.radius)
+                if on is None:
                     continue
                 s, half_l = on
             elif abs(lat) < 0.5 * float(info.lane.width_at(s)) + 0.5 * width - 0.2 and \

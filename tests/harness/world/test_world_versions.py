@@ -18,6 +18,14 @@ RIGHT = ("J40:N:in", "J40:W:out", 0)  # the right turn, which starts where LEFT 
 STRAIGHT = ("J40:E:in", "J40:W:out", 0)  # the crossing car's path, towards RIGHT's exit
 
 
+def _j40_world(**flags) -> World:
+    """An empty world of `longest6-like` route 6 (town02, through J40) with ``flags`` on."""
+    route = load_suite("longest6-like").subset(["6"]).routes[0]
+    world = World(replace(EMPTY, **flags))
+    world.reset(replace(route, traffic_density=0.0, pedestrian_density=0.0), 0)
+    return world
+
+
 def test_versions_name_their_fix():
     assert world_version(WorldConfig()) == "v1" and world_tag(WorldConfig()) == {}
     assert WORLD_VERSIONS["v1"] == WorldConfig()
@@ -35,9 +43,7 @@ def _scene(merges_by_route: bool):
     """The ego stands at the start of its left turn at J40 (town02, where `longest6-like`
     route 6 turns); a car holding the straight crossing drives towards the right turn's
     exit. Returns (world, car)."""
-    route = load_suite("longest6-like").subset(["6"]).routes[0]
-    world = World(replace(EMPTY, ego_merges_by_route=merges_by_route))
-    world.reset(replace(route, traffic_density=0.0, pedestrian_density=0.0), 0)
+    world = _j40_world(ego_merges_by_route=merges_by_route)
     lane = world.graph.info(LEFT).lane
     x, y = (float(v) for v in lane.position(0.4, 0.0))
     world.ego.x, world.ego.y, world.ego.yaw = x, y, float(lane.heading_at(0.4))
@@ -73,9 +79,7 @@ def test_off_its_route_the_ego_may_merge_from_anywhere():
 def _holder_scene(clear: bool):
     """A car 20 m before the line on an approach lane to J40, granted its path through the
     junction. Returns (world, car, approach lane)."""
-    route = load_suite("longest6-like").subset(["6"]).routes[0]
-    world = World(replace(EMPTY, spawn_clear_of_holders=clear))
-    world.reset(replace(route, traffic_density=0.0, pedestrian_density=0.0), 0)
+    world = _j40_world(spawn_clear_of_holders=clear)
     approach = world.graph.info(STRAIGHT).predecessors[0]
     info = world.graph.info(approach)
     car = world.vehicle(world.spawn_scripted_vehicle(
@@ -108,9 +112,7 @@ def _across_scene(oriented: bool, beside: float = 2.8):
     """The ego stands across a road lane west of J40, its centre ``beside`` m from the
     lane's centre line (2.8: its nose 0.35 m from it); a car comes along the lane at 5 m/s.
     Returns (world, car)."""
-    route = load_suite("longest6-like").subset(["6"]).routes[0]
-    world = World(replace(EMPTY, oriented_lane_entries=oriented))
-    world.reset(replace(route, traffic_density=0.0, pedestrian_density=0.0), 0)
+    world = _j40_world(oriented_lane_entries=oriented)
     road = world.graph.info(STRAIGHT).successors[0]
     lane = world.graph.info(road).lane
     heading = float(lane.heading_at(40.0))
