@@ -26,6 +26,13 @@ def _j40_world(**flags) -> World:
     return world
 
 
+def _car_on(world: World, lane, s: float, speed: float):
+    """A scripted car at ``s`` m on ``lane`` at ``speed`` m/s, bound for its first
+    successor."""
+    return world.vehicle(world.spawn_scripted_vehicle(
+        lane, s, speed, route=[lane, *world.graph.info(lane).successors[:1]]))
+
+
 def test_versions_name_their_fix():
     assert world_version(WorldConfig()) == "v1" and world_tag(WorldConfig()) == {}
     assert WORLD_VERSIONS["v1"] == WorldConfig()
@@ -47,9 +54,7 @@ def _scene(merges_by_route: bool):
     lane = world.graph.info(LEFT).lane
     x, y = (float(v) for v in lane.position(0.4, 0.0))
     world.ego.x, world.ego.y, world.ego.yaw = x, y, float(lane.heading_at(0.4))
-    car = world.vehicle(world.spawn_scripted_vehicle(
-        STRAIGHT, 2.0, 3.0, route=[STRAIGHT, *world.graph.info(STRAIGHT).successors[:1]]))
-    return world, car
+    return world, _car_on(world, STRAIGHT, 2.0, 3.0)
 
 
 @pytest.mark.parametrize("merges_by_route", [False, True])
@@ -119,9 +124,7 @@ def _across_scene(oriented: bool, beside: float = 2.8):
     side = np.array([-np.sin(heading), np.cos(heading)])
     x, y = np.asarray(lane.position(40.0, 0.0), dtype=float) + beside * side
     world.ego.x, world.ego.y, world.ego.yaw = float(x), float(y), heading + 0.5 * np.pi
-    car = world.vehicle(world.spawn_scripted_vehicle(
-        road, 5.0, 5.0, route=[road, *world.graph.info(road).successors[:1]]))
-    return world, car
+    return world, _car_on(world, road, 5.0, 5.0)
 
 
 @pytest.mark.parametrize("oriented", [False, True])
