@@ -25,8 +25,9 @@ J22). The outside keeps :data:`CORRIDOR_MARGIN_M` only: the car never swings wid
 
 CORRIDOR_MARGIN_M = 0.1
 """Added to half a car's width on each side of its centre line, m: the corridor in which
-another box makes it stop (a choice; at 0.3 m a car at J21 of ``longest6-like`` route 1
-stopped for an ego its box would miss by 0.2 m, and the two waited for each other)."""
+another box makes it stop (a choice, kept under 0.2 m: at J21 of ``longest6-like`` route 1
+an ego stood 0.2 m clear of a turning car's box, and a wider test made the car stop for it,
+and the two waited for each other until the route was blocked)."""
 
 
 def _clip(poly: list[tuple[float, float]], sign: float, w: float) -> list[tuple[float, float]]:
