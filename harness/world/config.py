@@ -190,6 +190,12 @@ class WorldConfig:
             box's width, whatever its heading: an ego standing across a crossing lane, its
             nose in it and its centre beside it, is not there for the cars on that lane,
             which drive into it.
+        tm_stuck_removal: the background car idle longest (at most 0.8 m/s) is removed
+            once idle 90 s, 180 s at a traffic light, one car every 10 s at most, also
+            within the sensors' range, as CARLA's Traffic Manager does (world ``v4``,
+            :mod:`harness.world.idle_removal`): a car and an ego waiting for each other
+            are parted. False (``v1``-``v3``) removes stuck cars out of sensor range only,
+            so such a standoff lasts until the route is blocked.
     """
 
     dt: float = 0.05
@@ -221,6 +227,7 @@ class WorldConfig:
     ego_merges_by_route: bool = False
     spawn_clear_of_holders: bool = False
     oriented_lane_entries: bool = False
+    tm_stuck_removal: bool = False
 
     def __post_init__(self) -> None:
         if not 0.0 < self.dt <= 0.2:
@@ -255,7 +262,8 @@ DENSE = WorldConfig(traffic_density=1.0, pedestrian_density=1.0)
 PRESETS: dict[str, WorldConfig] = {"default": DEFAULT, "empty": EMPTY, "dense": DENSE}
 """Named presets."""
 
-_VERSION_FLAGS = ("ego_merges_by_route", "spawn_clear_of_holders", "oriented_lane_entries")
+_VERSION_FLAGS = ("ego_merges_by_route", "spawn_clear_of_holders", "oriented_lane_entries",
+                  "tm_stuck_removal")
 """The fields that tell the behaviour versions apart (all False in ``v1``)."""
 
 WORLD_VERSIONS: dict[str, WorldConfig] = {
@@ -263,12 +271,16 @@ WORLD_VERSIONS: dict[str, WorldConfig] = {
     "v2": WorldConfig(ego_merges_by_route=True, spawn_clear_of_holders=True),
     "v3": WorldConfig(ego_merges_by_route=True, spawn_clear_of_holders=True,
                       oriented_lane_entries=True),
+    "v4": WorldConfig(ego_merges_by_route=True, spawn_clear_of_holders=True,
+                      oriented_lane_entries=True, tm_stuck_removal=True),
 }
 """The world's behaviour versions (``ib-eval --world``): ``v1`` drove every committed row;
 ``v2`` fixes two junction deadlocks (:attr:`WorldConfig.ego_merges_by_route`,
 :attr:`WorldConfig.spawn_clear_of_holders`); ``v3`` adds to them the ego's oriented box on
 the lanes (:attr:`WorldConfig.oriented_lane_entries`): v1's over-wide merge test had hidden
-that cars did not see an ego standing across their lane, and v2 exposed it."""
+that cars did not see an ego standing across their lane, and v2 exposed it; ``v4`` adds
+CARLA's removal of stuck cars in view (:attr:`WorldConfig.tm_stuck_removal`), which parts
+the ego and a car waiting for each other, as v3 left them."""
 
 
 def world_version(cfg: WorldConfig) -> str:

@@ -14,6 +14,8 @@
 * Background crashes are recorded (with whether a red-light runner was involved); the
   crashed cars stop and are removed ``crash_removal_s`` later when out of sensor range
   (``crash_clear_s`` later otherwise).
+* In world v4 (``WorldConfig.tm_stuck_removal``) a car stuck for 90 s is removed wherever it
+  is, as CARLA's Traffic Manager does (:mod:`harness.world.idle_removal`).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from highway_env.road.road import Road
 
 from harness.world.collisions import Box, boxes_overlap, close_pairs
 from harness.world.config import WorldConfig
+from harness.world.idle_removal import IdleRemoval, at_light
 from harness.world.junctions import JunctionManager, LaneGraph
 from harness.world.occupancy import LaneOccupancy, Occupant, TickContext, follower_along
 from harness.world.vehicles import BackgroundVehicle
@@ -132,6 +135,7 @@ class TrafficManager:
         self.retired_km = 0.0
         self._touching: set[tuple[int, int]] = set()
         self._stopped_since: dict[int, float] = {}
+        self.idle_removal = IdleRemoval() if config.tm_stuck_removal else None
         self.parked = self._place_parked()
 
     # ------------------------------------------------------------------ parked cars
@@ -258,6 +262,10 @@ class TrafficManager:
             v.act(granted=v.id in granted)
         for v in self.vehicles:
             v.step(dt)
+        if self.idle_removal is not None:
+            stuck = self.idle_removal.update(t, self.vehicles, lambda v: at_light(v, self.graph))
+            if stuck is not None:
+                self.remove({stuck})
         self.road.vehicles = self.vehicles
 
     def detect_crashes(self, t: float, pedestrians: list) -> list[BackgroundCrash]:
@@ -312,6 +320,8 @@ class TrafficManager:
             else:
                 keep.append(v)
         self.vehicles = keep
+        if self.idle_removal is not None:
+            self.idle_removal.forget(ids)
 
     def maintain(self, t: float, ego_xy: np.ndarray, density: float,
                  extra: np.ndarray | None = None) -> None:

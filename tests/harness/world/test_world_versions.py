@@ -113,17 +113,20 @@ def test_no_car_spawns_between_a_car_holding_its_path_and_the_line(clear):
     assert traffic._spawn_ok(approach, behind, xy_b, np.zeros((0, 2)))
 
 
-def _across_scene(oriented: bool, beside: float = 2.8):
+def _across_scene(oriented: bool, beside: float = 2.8, **flags):
     """The ego stands across a road lane west of J40, its centre ``beside`` m from the
     lane's centre line (2.8: its nose 0.35 m from it); a car comes along the lane at 5 m/s.
     Returns (world, car)."""
-    world = _j40_world(oriented_lane_entries=oriented)
+    world = _j40_world(oriented_lane_entries=oriented, **flags)
     road = world.graph.info(STRAIGHT).successors[0]
     lane = world.graph.info(road).lane
     heading = float(lane.heading_at(40.0))
     side = np.array([-np.sin(heading), np.cos(heading)])
     x, y = np.asarray(lane.position(40.0, 0.0), dtype=float) + beside * side
     world.ego.x, world.ego.y, world.ego.yaw = float(x), float(y), heading + 0.5 * np.pi
+    if flags.get("tm_stuck_removal"):  # a traffic car: the removal spares scenario cars
+        return world, world.traffic.spawn_vehicle(
+            road, 5.0, 5.0, route=[road, *world.graph.info(road).successors[:1]])
     return world, _car_on(world, road, 5.0, 5.0)
 
 
@@ -158,3 +161,34 @@ def test_v3_adds_oriented_entries_to_v2():
     assert world_version(v3) == "v3" and world_tag(v3) == {"world": "v3"}
     assert replace(v3, oriented_lane_entries=False) == WORLD_VERSIONS["v2"]
     assert not WORLD_VERSIONS["v2"].oriented_lane_entries
+
+
+@pytest.mark.parametrize("removal", [False, True])
+def test_v4_removes_a_car_that_waits_for_the_ego_90_s(removal):
+    # The standoff v3 leaves (route 1, repetition 2, J22): a car stops for an ego standing
+    # across its lane, and the ego waits for it. In v4 the car goes once idle for 90 s, as
+    # CARLA's Traffic Manager removes it, though it is 10 m from the ego.
+    world, car = _across_scene(True, tm_stuck_removal=True)
+    if not removal:
+        world.traffic.idle_removal = None  # v3's traffic with the same car
+    stopped_at = None
+    for _ in range(int(100.0 / world.config.dt)):
+        state = world.step(BRAKE)
+        assert not [c for c in state.collisions if c.other_id == car.id]
+        if stopped_at is None and car.speed <= 0.8:
+            stopped_at = world.t
+    alive = car in world.traffic.vehicles
+    assert stopped_at is not None and stopped_at < 10.0
+    if removal:
+        ((t, vid),) = world.traffic.idle_removal.removed
+        last_moving = stopped_at - world.config.dt  # its idle clock starts there
+        assert not alive and vid == car.id and t - last_moving == pytest.approx(90.0)
+    else:
+        assert alive and car.speed < 0.1
+
+
+def test_v4_adds_stuck_removal_to_v3():
+    v4 = WORLD_VERSIONS["v4"]
+    assert world_version(v4) == "v4" and world_tag(v4) == {"world": "v4"}
+    assert replace(v4, tm_stuck_removal=False) == WORLD_VERSIONS["v3"]
+    assert not any(WORLD_VERSIONS[v].tm_stuck_removal for v in ("v1", "v2", "v3"))
