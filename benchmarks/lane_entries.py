@@ -1,13 +1,14 @@
-"""What world v3's oriented lane entries cost: ``World._ego_entries`` (where the ego is
-registered for the cars' leader search) in v1, v2 and v3, next to a whole ``World.step``
-with the route's traffic, in one process on one core.
+"""What the world versions' per-tick extras cost: ``World._ego_entries`` (where the ego is
+registered for the cars' leader search; v3's oriented lane entries) in every version and,
+in v4, the stuck-car clocks (``IdleRemoval.update``), next to a whole ``World.step`` with the
+route's traffic, in one process on one core.
 
     python benchmarks/lane_entries.py [--route 21] [--ticks 400]
 
 Each version drives ``longest6-like`` route ``--route`` with the same seed and a fixed
 throttle for ``--ticks`` ticks (so the scenes differ only by the versions' behaviour); then
-the best of 7 rounds of 2,000 ``_ego_entries`` calls on the last scene, and the mean step
-time of the ticks after the first 100.
+the best of 7 rounds of 2,000 ``_ego_entries`` calls (and ``IdleRemoval.update`` calls) on
+the last scene, and the mean step time of the ticks after the first 100.
 """
 
 from __future__ import annotations
@@ -19,9 +20,11 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import time  # noqa: E402
+from functools import partial  # noqa: E402
 
 from harness.world.config import WORLD_VERSIONS  # noqa: E402
 from harness.world.control import VehicleControl  # noqa: E402
+from harness.world.idle_removal import at_light  # noqa: E402
 from harness.world.world import World  # noqa: E402
 from routes import load_suite  # noqa: E402
 
@@ -42,16 +45,32 @@ def main() -> None:
             world.step(VehicleControl(throttle=0.3))
             if k >= 100:
                 steps.append(time.perf_counter() - t)
-        best = float("inf")
-        for _ in range(7):
-            t = time.perf_counter()
-            for _ in range(2000):
-                world._ego_entries()
-            best = min(best, (time.perf_counter() - t) / 2000)
+        best = _best(world._ego_entries)
         step = sum(steps) / len(steps)
         print(f"{name}: _ego_entries {best * 1e6:7.1f} us, World.step {step * 1e3:6.2f} ms "
               f"({len(world.traffic.vehicles)} cars; entries = {100 * best / step:.1f}% "
               "of a step)")
+        if (removal := world.traffic.idle_removal) is not None:
+            traffic, now = world.traffic, world.t
+            cars, graph = traffic.vehicles, traffic.graph
+            clocks = _best(partial(removal.update, now, cars, partial(_at_light, graph)))
+            print(f"{name}: IdleRemoval.update {clocks * 1e6:7.1f} us "
+                  f"({100 * clocks / step:.1f}% of a step)")
+
+
+def _at_light(graph, car) -> bool:
+    return at_light(car, graph)
+
+
+def _best(call, n: int = 2000, rounds: int = 7) -> float:
+    """The best of ``rounds`` rounds of ``n`` calls, s per call."""
+    best = float("inf")
+    for _ in range(rounds):
+        t = time.perf_counter()
+        for _ in range(n):
+            call()
+        best = min(best, (time.perf_counter() - t) / n)
+    return best
 
 
 if __name__ == "__main__":

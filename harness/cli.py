@@ -121,7 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--world", choices=list(WORLD_VERSIONS), default="v1",
                    help="the world's behaviour version: v1 (default) drove every committed "
                         "row; v2 fixes two junction deadlocks of the background cars, v3 also "
-                        "lets them see an ego standing across their lane; neither is ready to "
+                        "lets them see an ego standing across their lane, v4 also removes a "
+                        "car stuck for 90 s, as CARLA's Traffic Manager does; none is ready to "
                         "score with yet (docs/results.md, 'World versions')")
     p.add_argument("--fail-under", type=_ds, metavar="DS",
                    help="exit 1 when the mean DS is below DS")
