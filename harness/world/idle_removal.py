@@ -52,8 +52,10 @@ class IdleRemovalRule:
 
 
 CARLA_TM = IdleRemovalRule()
-"""CARLA's values: ``LibCarla/source/carla/trafficmanager/Constants.h``, ``VehicleRemoval``
-(the same 90 s, 10 s and 0.8 m/s stand in the 0.9.10-era ``LocalizationStage.cpp``)."""
+"""CARLA's values: ``LibCarla/source/carla/trafficmanager/Constants.h``, ``VehicleRemoval``.
+The single-file ``LocalizationStage.cpp`` of 2020 has the same 90 s, 10 s and 0.8 m/s but no
+180 s: it restarts a car's idle clock while its light is not green instead. Which of the two
+CARLA 0.9.10.1 (the leaderboard's) runs was not pinned down; this is the current source's."""
 
 
 class IdleRemoval:
