@@ -51,15 +51,11 @@ def main() -> None:
               f"({len(world.traffic.vehicles)} cars; entries = {100 * best / step:.1f}% "
               "of a step)")
         if (removal := world.traffic.idle_removal) is not None:
-            traffic, now = world.traffic, world.t
-            cars, graph = traffic.vehicles, traffic.graph
-            clocks = _best(partial(removal.update, now, cars, partial(_at_light, graph)))
+            traffic = world.traffic
+            clocks = _best(partial(removal.update, world.t, traffic.vehicles,
+                                   partial(at_light, traffic.graph)))
             print(f"{name}: IdleRemoval.update {clocks * 1e6:7.1f} us "
                   f"({100 * clocks / step:.1f}% of a step)")
-
-
-def _at_light(graph, car) -> bool:
-    return at_light(car, graph)
 
 
 def _best(call, n: int = 2000, rounds: int = 7) -> float:

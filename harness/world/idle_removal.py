@@ -100,7 +100,7 @@ class IdleRemoval:
             self._idle_since.pop(i, None)
 
 
-def at_light(car, graph: LaneGraph) -> bool:
+def at_light(graph: LaneGraph, car) -> bool:
     """Whether ``car`` (``lane_index``, ``s`` m, ``LENGTH`` m) waits at a traffic light:
     on the approach lane of a signalised junction, its front within :data:`AT_LIGHT_M` of
     the stop line."""

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 from highway_env.road.road import Road
@@ -136,6 +137,7 @@ class TrafficManager:
         self._touching: set[tuple[int, int]] = set()
         self._stopped_since: dict[int, float] = {}
         self.idle_removal = IdleRemoval() if config.tm_stuck_removal else None
+        self._at_light = partial(at_light, graph)
         self.parked = self._place_parked()
 
     # ------------------------------------------------------------------ parked cars
@@ -263,7 +265,7 @@ class TrafficManager:
         for v in self.vehicles:
             v.step(dt)
         if self.idle_removal is not None:
-            stuck = self.idle_removal.update(t, self.vehicles, lambda v: at_light(v, self.graph))
+            stuck = self.idle_removal.update(t, self.vehicles, self._at_light)
             if stuck is not None:
                 self.remove({stuck})
         self.road.vehicles = self.vehicles

@@ -79,7 +79,7 @@ def test_at_light_is_the_front_near_a_signalised_line(gap, expected):
     info = SimpleNamespace(stop=light, junction_id=None, entry_s=50.0)
     graph = SimpleNamespace(info=lambda li: info)
     car = SimpleNamespace(lane_index=("a", "b", 0), s=50.0 - gap - 2.4, LENGTH=4.8)
-    assert at_light(car, graph) is expected
+    assert at_light(graph, car) is expected
     sign = SimpleNamespace(stop=StopRule(StopKind.STOP_SIGN, 5, 9, -1, stop_s=50.0),
                            junction_id=None, entry_s=50.0)
-    assert not at_light(car, SimpleNamespace(info=lambda li: sign))
+    assert not at_light(SimpleNamespace(info=lambda li: sign), car)
